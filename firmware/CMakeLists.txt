@@ -1,0 +1,26 @@
+# The product: the heap-free controller core, plus the entry points for each target.
+
+# Flags every firmware translation unit is built with (the design card's list and a few more).
+add_library(auv_firmware_flags INTERFACE)
+target_compile_options(auv_firmware_flags INTERFACE
+  -Wall -Wextra -Werror -Wshadow -Wdouble-promotion -Wfloat-conversion -Wpedantic
+  -Wnon-virtual-dtor -Wcast-align -Wmissing-declarations -Wundef
+  -fno-exceptions -fno-rtti -fno-threadsafe-statics)
+
+# The core: everything in firmware/ except the per-target entry points (linux/, baremetal/).
+file(GLOB_RECURSE AUV_CORE_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+list(FILTER AUV_CORE_SOURCES EXCLUDE REGEX "/firmware/(linux|baremetal)/")
+
+add_library(auv_core STATIC ${AUV_CORE_SOURCES})
+target_include_directories(auv_core PUBLIC ${PROJECT_SOURCE_DIR})
+# The flags are PRIVATE (host tools include the headers with their own flags); the scalar choice
+# is PUBLIC because it changes every type in the headers.
+target_link_libraries(auv_core PUBLIC auv_eigen PRIVATE auv_firmware_flags)
+if(AUV_REAL_FLOAT)
+  target_compile_definitions(auv_core PUBLIC AUV_REAL_FLOAT=1)
+endif()
+
+if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
+  add_subdirectory(baremetal)
+endif()

@@ -1,0 +1,34 @@
+#include "firmware/control/controller_config.hpp"
+
+#include <cmath>
+
+namespace auv {
+namespace {
+
+bool positive(const Vec5& v) {
+  for (int k = 0; k < 5; ++k) {
+    if (!std::isfinite(v[k]) || v[k] <= R(0)) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+Status validate(const ControllerConfig& c) {
+  if (validate(c.nominal) != Status::kOk) return Status::kInvalidArgument;
+  if (!positive(c.gains.kp) || !positive(c.gains.kv) || !positive(c.gains.lambda1) ||
+      !positive(c.gains.lambda2)) {
+    return Status::kInvalidArgument;
+  }
+  if (!positive(c.limits.nu_max) || !positive(c.limits.tau_max)) return Status::kInvalidArgument;
+  if (!(c.limits.theta_max > R(0) && c.limits.theta_max < R(1.5))) {
+    return Status::kInvalidArgument;
+  }
+  if (!(c.limits.z_min < c.limits.z_max)) return Status::kInvalidArgument;
+  if (c.horizon < 1 || c.horizon > kMaxHorizon) return Status::kCapacity;
+  if (c.control_period == 0 || c.nav_period == 0) return Status::kInvalidArgument;
+  if (c.neighbours.count > kMaxNeighbours) return Status::kCapacity;
+  return Status::kOk;
+}
+
+}  // namespace auv

@@ -1,0 +1,115 @@
+#include "firmware/control/formation_controller.hpp"
+
+#include "firmware/control/backstepping.hpp"
+#include "firmware/core/math.hpp"
+#include "firmware/reference/helix.hpp"
+
+namespace auv {
+
+Status FormationController::configure(const ControllerConfig& config) {
+  const Status s = validate(config);
+  if (s != Status::kOk) return s;
+  config_ = config;
+  model_ = nominal_model(config.nominal);
+  configured_ = true;
+  reset();
+  return Status::kOk;
+}
+
+void FormationController::reset() {
+  have_nav_ = false;
+  nav_ = NavSolution{};
+  applied_tau_ = Vec5::Zero();
+  for (std::size_t k = 0; k < kMaxNeighbours; ++k) have_neighbour_plan_[k] = false;
+}
+
+Status FormationController::on_nav(const NavSolution& nav) {
+  if (!configured_) return Status::kNotReady;
+  if (!all_finite(nav.eta) || !all_finite(nav.nu)) return Status::kNonFinite;
+  if (std::fabs(nav.eta[kTheta]) >= R(1.5)) return Status::kSingular;
+  nav_ = nav;
+  have_nav_ = true;
+  return Status::kOk;
+}
+
+Status FormationController::on_trajectory(const TrajectoryBroadcast& b) {
+  if (!configured_) return Status::kNotReady;
+  if (b.length == 0 || b.length > kMaxHorizon + 1) return Status::kInvalidArgument;
+  for (std::uint8_t k = 0; k < config_.neighbours.count; ++k) {
+    if (config_.neighbours.index[k] != b.vehicle_index) continue;
+    for (std::uint8_t n = 0; n < b.length; ++n) {
+      if (!all_finite(b.eta[n])) return Status::kNonFinite;
+    }
+    neighbour_plan_[k] = b;
+    have_neighbour_plan_[k] = true;
+    return Status::kOk;
+  }
+  return Status::kInvalidArgument;
+}
+
+Status FormationController::step(time_us t, ControlOutput* out) {
+  if (out == nullptr) return Status::kInvalidArgument;
+  if (!configured_ || !have_nav_) return Status::kNotReady;
+  switch (config_.scheme) {
+    case Scheme::kBackstepping:
+      return step_backstepping(t, out);
+  }
+  return Status::kInvalidArgument;
+}
+
+Status FormationController::step_backstepping(time_us t, ControlOutput* out) {
+  const ReferenceSample ref = helix_reference(config_.reference, seconds(t));
+  const Vec5 eta_ir = ref.eta + config_.offset;
+  const Vec5& eta = nav_.eta;
+  const Vec5& nu = nav_.nu;
+  const Vec5 e = pose_error(eta, eta_ir);
+  const Vec5 eta_dot = kinematics_J(eta) * nu;
+  const BacksteppingGains& g = config_.gains;
+
+  const VirtualVelocity vv =
+      position_virtual_law(eta, eta_dot, e, ref.eta_dot, ref.eta_ddot, g.kp, config_.limits.nu_max);
+  const Vec5 tau_d_hat = Vec5::Zero();  // no observer in this scheme
+  const VirtualForce vf =
+      velocity_virtual_law(model_, nu, vv.nu, vv.nu_dot, tau_d_hat, g.kv, config_.limits.tau_max);
+  const Vec5 ve = nu - vv.nu;
+
+  StepDiagnostics& d = out->diag;
+  d = StepDiagnostics{};
+  d.scheme = Scheme::kBackstepping;
+  d.eta_error = e;
+  d.nu_desired = vv.nu;
+  d.tau_disturbance = tau_d_hat;
+  d.v_p = lyapunov_position(e, g.lambda1);
+  d.v_v = lyapunov_velocity(ve, g.lambda2, d.v_p);
+  d.v_p_rate_cmd = lyapunov_position_rate(eta, e, vv.nu, ref.eta_dot, g.lambda1);
+  d.v_p_rate_bound = -vv.scale * e.dot(g.lambda1.cwiseProduct(g.kp.cwiseProduct(e)));
+  d.v_v_rate_cmd =
+      lyapunov_velocity_rate_part(model_, nu, ve, vv.nu_dot, tau_d_hat, vf.tau, g.lambda2);
+  d.v_v_rate_bound = -vf.scale * ve.dot(g.lambda2.cwiseProduct(g.kv.cwiseProduct(ve)));
+  d.nu_scale = vv.scale;
+  d.tau_scale = vf.scale;
+  d.status = (vv.ff_fits && vf.ff_fits) ? Status::kOk : Status::kInvalidArgument;
+
+  out->command.stamp = t;
+  out->command.tau = vf.tau;
+  rollout_kinematics(t, vv.nu, &out->plan);
+  return Status::kOk;
+}
+
+// Predicted poses for the neighbours when no MPC plan exists: the kinematics (1) integrated
+// with the current desired velocity held (explicit Euler at h, adequate for a formation hint).
+void FormationController::rollout_kinematics(time_us t, const Vec5& nu_d,
+                                             TrajectoryBroadcast* plan) const {
+  const real_t h = seconds(config_.control_period);
+  plan->vehicle_index = config_.vehicle_index;
+  plan->stamp = t;
+  plan->period = config_.control_period;
+  plan->length = static_cast<std::uint8_t>(config_.horizon + 1);
+  Vec5 eta = nav_.eta;
+  for (std::uint8_t k = 0; k <= config_.horizon; ++k) {
+    plan->eta[k] = eta;
+    eta += h * (kinematics_J(eta) * nu_d);
+  }
+}
+
+}  // namespace auv

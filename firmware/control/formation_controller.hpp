@@ -1,0 +1,75 @@
+// One vehicle's formation controller: the periodic core of the firmware.
+//
+// Reactive and allocation-free: the caller owns this object (static or on its stack), feeds
+// it navigation samples and neighbours' broadcasts as they arrive, and calls step() every
+// control period h. step() only copies in, computes and fills the caller's output.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "firmware/control/controller_config.hpp"
+#include "firmware/core/status.hpp"
+#include "firmware/msg/messages.hpp"
+
+namespace auv {
+
+// What a step computed besides the command, for the status message and for tests.
+struct StepDiagnostics {
+  Status status = Status::kOk;
+  Scheme scheme = Scheme::kBackstepping;
+  Vec5 eta_error = Vec5::Zero();        // eta - eta_ir (angles wrapped)
+  Vec5 nu_desired = Vec5::Zero();       // nu_d handed to the velocity loop
+  Vec5 tau_disturbance = Vec5::Zero();  // tau_d_hat used (zero without an observer)
+  real_t v_p = 0;                       // (12)
+  real_t v_v = 0;                       // (19)
+  real_t v_p_rate_cmd = 0;              // (13) with the commanded nu_d
+  real_t v_p_rate_bound = 0;            // right side of (16) with the bounded virtual law
+  real_t v_v_rate_cmd = 0;              // velocity part of (20) with the commanded tau
+  real_t v_v_rate_bound = 0;            // right side of (23) with the bounded virtual law
+  real_t nu_scale = 1;                  // s of the bounded position law
+  real_t tau_scale = 1;                 // s of the bounded velocity law
+  std::uint16_t iterations = 0;         // solver iterations (0 for non-MPC schemes)
+  std::uint8_t solver_status = 0;
+};
+
+struct ControlOutput {
+  ForceCommand command;      // tau to apply for [t, t + h), inside the force box
+  TrajectoryBroadcast plan;  // own predicted eta trajectory for the neighbours
+  StepDiagnostics diag;
+};
+
+class FormationController {
+ public:
+  // Copies and validates the configuration, clears all state.
+  Status configure(const ControllerConfig& config);
+  // Forgets every estimate and received broadcast (start-up, after a dropout).
+  void reset();
+
+  // A navigation sample (at the navigation rate). Non-finite samples are rejected.
+  Status on_nav(const NavSolution& nav);
+  // A neighbour's broadcast; ignored (kInvalidArgument) if the sender is not a neighbour.
+  Status on_trajectory(const TrajectoryBroadcast& broadcast);
+  // Force actually applied since the last call (what the thrusters delivered).
+  void on_applied_force(const Vec5& tau) { applied_tau_ = tau; }
+
+  // One control step at time t. Needs at least one navigation sample.
+  Status step(time_us t, ControlOutput* out);
+
+  const ControllerConfig& config() const { return config_; }
+
+ private:
+  Status step_backstepping(time_us t, ControlOutput* out);
+  void rollout_kinematics(time_us t, const Vec5& nu_d, TrajectoryBroadcast* plan) const;
+
+  ControllerConfig config_{};
+  Model model_{};
+  bool configured_ = false;
+  bool have_nav_ = false;
+  NavSolution nav_{};
+  Vec5 applied_tau_ = Vec5::Zero();
+  std::array<TrajectoryBroadcast, kMaxNeighbours> neighbour_plan_{};
+  std::array<bool, kMaxNeighbours> have_neighbour_plan_{};
+};
+
+}  // namespace auv

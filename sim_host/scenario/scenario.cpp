@@ -1,0 +1,411 @@
+#include "sim_host/scenario/scenario.hpp"
+
+#include <toml++/toml.h>
+
+#include <cmath>
+#include <set>
+#include <sstream>
+
+#include "firmware/control/scheme.hpp"
+#include "firmware/core/config.hpp"
+
+namespace auv::sim {
+namespace {
+
+std::string type_name(const toml::node& n) {
+  switch (n.type()) {
+    case toml::node_type::table:
+      return "a table";
+    case toml::node_type::array:
+      return "an array";
+    case toml::node_type::string:
+      return "a string";
+    case toml::node_type::integer:
+      return "an integer";
+    case toml::node_type::floating_point:
+      return "a floating-point number";
+    case toml::node_type::boolean:
+      return "a boolean";
+    default:
+      return "a date/time";
+  }
+}
+
+// Strict reader over one TOML table: every read names its full field path in errors, and
+// finish() rejects keys nobody read (a misspelt field is an error, not silently ignored).
+class Reader {
+ public:
+  Reader(const std::string& file, const toml::table& t, std::string prefix)
+      : file_(file), table_(t), prefix_(std::move(prefix)) {}
+
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
+    throw ScenarioError(file_ + ": field '" + path(key) + "': " + what);
+  }
+  std::string path(const std::string& key) const {
+    return prefix_.empty() ? key : prefix_ + "." + key;
+  }
+  bool has(const std::string& key) const { return table_.contains(key); }
+
+  const toml::node& node(const std::string& key) {
+    used_.insert(key);
+    const toml::node* n = table_.get(key);
+    if (n == nullptr) fail(key, "missing (required)");
+    return *n;
+  }
+
+  double number(const std::string& key) {
+    const toml::node& n = node(key);
+    if (auto v = n.value_exact<double>()) return check_finite(key, *v);
+    if (auto v = n.value_exact<int64_t>()) return static_cast<double>(*v);
+    fail(key, "expected a number, got " + type_name(n));
+  }
+  double number_or(const std::string& key, double dflt) { return has(key) ? number(key) : dflt; }
+  double positive(const std::string& key) {
+    const double v = number(key);
+    if (!(v > 0)) fail(key, "expected a positive number, got " + fmt(v));
+    return v;
+  }
+  double in_range(const std::string& key, double lo, double hi, bool open = false) {
+    const double v = number(key);
+    const bool ok = open ? (v > lo && v < hi) : (v >= lo && v <= hi);
+    if (!ok) {
+      fail(key, std::string("expected a number in ") + (open ? "(" : "[") + fmt(lo) + ", " +
+                    fmt(hi) + (open ? ")" : "]") + ", got " + fmt(v));
+    }
+    return v;
+  }
+  int64_t integer(const std::string& key, int64_t lo, int64_t hi) {
+    const toml::node& n = node(key);
+    auto v = n.value_exact<int64_t>();
+    if (!v) fail(key, "expected an integer, got " + type_name(n));
+    if (*v < lo || *v > hi) {
+      fail(key, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                    "], got " + std::to_string(*v));
+    }
+    return *v;
+  }
+  std::string string(const std::string& key) {
+    const toml::node& n = node(key);
+    auto v = n.value_exact<std::string>();
+    if (!v) fail(key, "expected a string, got " + type_name(n));
+    return *v;
+  }
+  bool boolean(const std::string& key) {
+    const toml::node& n = node(key);
+    auto v = n.value_exact<bool>();
+    if (!v) fail(key, "expected true or false, got " + type_name(n));
+    return *v;
+  }
+  std::vector<double> numbers(const std::string& key, std::size_t count) {
+    const toml::node& n = node(key);
+    const toml::array* a = n.as_array();
+    if (a == nullptr)
+      fail(key, "expected an array of " + std::to_string(count) + " numbers, got " + type_name(n));
+    if (a->size() != count) {
+      fail(key, "expected an array of " + std::to_string(count) + " numbers, got " +
+                    std::to_string(a->size()) + " elements");
+    }
+    std::vector<double> out;
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const toml::node& e = *a->get(i);
+      if (auto v = e.value_exact<double>()) {
+        out.push_back(check_finite(key, *v));
+      } else if (auto iv = e.value_exact<int64_t>()) {
+        out.push_back(static_cast<double>(*iv));
+      } else {
+        fail(key, "element " + std::to_string(i) + ": expected a number, got " + type_name(e));
+      }
+    }
+    return out;
+  }
+  Vec5d vec5(const std::string& key) {
+    const std::vector<double> v = numbers(key, 5);
+    Vec5d out;
+    for (int k = 0; k < 5; ++k) out[k] = v[static_cast<std::size_t>(k)];
+    return out;
+  }
+  // A 5-vector with every element > 0 (gains, limits, masses).
+  Vec5d positive_vec5(const std::string& key) {
+    const Vec5d v = vec5(key);
+    for (int k = 0; k < 5; ++k) {
+      if (!(v[k] > 0))
+        fail(key, "element " + std::to_string(k) + ": expected > 0, got " + fmt(v[k]));
+    }
+    return v;
+  }
+  Vec5d nonneg_vec5(const std::string& key) {
+    const Vec5d v = vec5(key);
+    for (int k = 0; k < 5; ++k) {
+      if (!(v[k] >= 0))
+        fail(key, "element " + std::to_string(k) + ": expected >= 0, got " + fmt(v[k]));
+    }
+    return v;
+  }
+  // A scale given either as one number for all five coefficients or as a 5-array.
+  Vec5d scale5(const std::string& key, double dflt) {
+    if (!has(key)) return Vec5d::Constant(dflt);
+    const toml::node& n = *table_.get(key);
+    if (n.is_array()) return positive_vec5(key);
+    return Vec5d::Constant(positive(key));
+  }
+  const toml::table& table(const std::string& key) {
+    const toml::node& n = node(key);
+    const toml::table* t = n.as_table();
+    if (t == nullptr) fail(key, "expected a table, got " + type_name(n));
+    return *t;
+  }
+  Reader sub(const std::string& key) { return Reader(file_, table(key), path(key)); }
+
+  void finish() const {
+    for (auto&& [k, v] : table_) {
+      const std::string key(k.str());
+      if (used_.count(key) == 0) fail(key, "unknown field (misspelt, or not valid here)");
+    }
+  }
+
+  static std::string fmt(double v) {
+    std::ostringstream o;
+    o << v;
+    return o.str();
+  }
+
+ private:
+  double check_finite(const std::string& key, double v) const {
+    if (!std::isfinite(v)) fail(key, "expected a finite number");
+    return v;
+  }
+
+  std::string file_;
+  const toml::table& table_;
+  std::string prefix_;
+  std::set<std::string> used_;
+};
+
+void read_vehicle_model(Reader r, Scenario* s) {
+  const std::string set = r.string("set");
+  if (set != "A")
+    r.fail("set", "expected \"A\" (the only built-in parameter set), got \"" + set + "\"");
+  s->mass << 215, 265, 265, 80, 80;
+  s->linear_damping << 70, 100, 100, 50, 50;
+  s->quadratic_damping << 100, 200, 200, 100, 100;
+  s->rigid_mass = 185.0;
+  s->z_g = 0.01;
+  s->z_b = -0.01;
+  if (r.has("mass")) s->mass = r.positive_vec5("mass");
+  if (r.has("linear_damping")) s->linear_damping = r.nonneg_vec5("linear_damping");
+  if (r.has("quadratic_damping")) s->quadratic_damping = r.nonneg_vec5("quadratic_damping");
+  if (r.has("rigid_mass")) s->rigid_mass = r.positive("rigid_mass");
+  if (r.has("z_g")) s->z_g = r.number("z_g");
+  if (r.has("z_b")) s->z_b = r.number("z_b");
+  r.finish();
+}
+
+}  // namespace
+
+void validate_scenario(const Scenario& s) {
+  auto fail = [&](const std::string& field, const std::string& what) {
+    throw ScenarioError(s.file + ": field '" + field + "': " + what);
+  };
+  // The control and navigation periods must be whole multiples of the plant step.
+  auto multiple = [](double big, double small) {
+    const double k = big / small;
+    return std::fabs(k - std::round(k)) < 1e-9 * k && std::round(k) >= 1;
+  };
+  if (!multiple(s.nav_period, s.plant_step)) {
+    fail("timing.nav_period", "expected a whole multiple of timing.plant_step (" +
+                                  Reader::fmt(s.plant_step) + " s), got " +
+                                  Reader::fmt(s.nav_period));
+  }
+  if (!multiple(s.control_period, s.nav_period)) {
+    fail("timing.control_period", "expected a whole multiple of timing.nav_period (" +
+                                      Reader::fmt(s.nav_period) + " s), got " +
+                                      Reader::fmt(s.control_period));
+  }
+  if (s.vehicles.empty() || s.vehicles.size() > kMaxVehicles) {
+    fail("vehicles", "expected between 1 and " + std::to_string(kMaxVehicles) +
+                         " [[vehicles]] entries, got " + std::to_string(s.vehicles.size()));
+  }
+  const std::size_t n = s.vehicles.size();
+  if (s.adjacency.size() != n) {
+    fail("formation.adjacency", "expected " + std::to_string(n) + " rows (one per vehicle), got " +
+                                    std::to_string(s.adjacency.size()));
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::string row = "formation.adjacency[" + std::to_string(i) + "]";
+    if (s.adjacency[i].size() != n) {
+      fail(row, "expected " + std::to_string(n) + " weights, got " +
+                    std::to_string(s.adjacency[i].size()));
+    }
+    std::size_t degree = 0;
+    for (std::size_t j = 0; j < n; ++j) {
+      const double a = s.adjacency[i][j];
+      if (!(a >= 0)) fail(row, "weights must be >= 0, got " + Reader::fmt(a));
+      if (i == j && a != 0) fail(row, "a vehicle cannot be its own neighbour (diagonal must be 0)");
+      if (a > 0) ++degree;
+    }
+    if (degree > kMaxNeighbours) {
+      fail(row, "at most " + std::to_string(kMaxNeighbours) + " neighbours per vehicle, got " +
+                    std::to_string(degree));
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (std::fabs(s.vehicles[i].eta0[3]) >= s.theta_max) {
+      fail("vehicles[" + std::to_string(i) + "].eta0",
+           "initial pitch must be inside limits.theta_max (" + Reader::fmt(s.theta_max) + ")");
+    }
+  }
+  Scheme scheme;
+  if (!parse_scheme(s.scheme.c_str(), &scheme)) {
+    fail("scenario.scheme",
+         "unknown scheme \"" + s.scheme + "\"; expected one of: " + std::string(kSchemeNames));
+  }
+}
+
+Scenario load_scenario(const std::string& path) {
+  toml::table root;
+  try {
+    root = toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream o;
+    o << path << ": TOML syntax error at line " << e.source().begin.line << ", column "
+      << e.source().begin.column << ": " << e.description();
+    throw ScenarioError(o.str());
+  }
+
+  Scenario s;
+  s.file = path;
+  Reader r(path, root, "");
+  {
+    Reader t = r.sub("scenario");
+    s.name = t.string("name");
+    s.scheme = t.string("scheme");
+    s.duration = t.positive("duration");
+    s.seed = static_cast<std::uint64_t>(t.integer("seed", 0, INT64_MAX));
+    t.finish();
+  }
+  {
+    Reader t = r.sub("timing");
+    s.control_period = t.positive("control_period");
+    s.nav_period = t.positive("nav_period");
+    s.plant_step = t.in_range("plant_step", 0.0, 0.01);  // >= 100 Hz
+    if (!(s.plant_step > 0)) t.fail("plant_step", "expected a number in (0, 0.01], got 0");
+    s.horizon = static_cast<int>(t.integer("horizon", 1, static_cast<int64_t>(kMaxHorizon)));
+    t.finish();
+  }
+  {
+    Reader t = r.sub("reference");
+    s.helix_radius = t.positive("radius");
+    s.helix_rate = 2.0 * M_PI / t.positive("period");
+    s.helix_climb = t.number("climb_rate");
+    const std::vector<double> c = t.numbers("centre", 2);
+    s.helix_x = c[0];
+    s.helix_y = c[1];
+    s.helix_z0 = t.number("z0");
+    t.finish();
+  }
+  read_vehicle_model(r.sub("vehicle"), &s);
+  {
+    Reader t = r.sub("plant");
+    s.mass_scale = t.scale5("mass_scale", 0.85);
+    s.linear_scale = t.scale5("linear_damping_scale", 0.85);
+    s.quadratic_scale = t.scale5("quadratic_damping_scale", 0.85);
+    s.random_uncertainty =
+        t.has("random_uncertainty") ? t.in_range("random_uncertainty", 0.0, 0.5) : 0.0;
+    s.restoring_moment = t.boolean("restoring_moment");
+    t.finish();
+  }
+  {
+    Reader t = r.sub("disturbance");
+    s.disturbance.bias = t.nonneg_vec5("bias");
+    s.disturbance.amplitude = t.nonneg_vec5("amplitude");
+    s.disturbance.angular_rate = t.nonneg_vec5("angular_rate");
+    t.finish();
+  }
+  {
+    Reader t = r.sub("navigation");
+    s.eta_noise = t.nonneg_vec5("eta_noise");
+    s.nu_noise = t.nonneg_vec5("nu_noise");
+    t.finish();
+  }
+  {
+    Reader t = r.sub("limits");
+    s.nu_max = t.positive_vec5("velocity");
+    s.tau_max = t.positive_vec5("force");
+    s.z_min = t.number("z_min");
+    s.z_max = t.number("z_max");
+    if (!(s.z_min < s.z_max)) t.fail("z_max", "expected z_max > z_min");
+    s.theta_max = t.in_range("theta_max", 0.0, 1.5, true);
+    t.finish();
+  }
+  {
+    Reader t = r.sub("gains");
+    s.q1 = t.positive_vec5("Q1");
+    s.qij = t.positive_vec5("Qij");
+    s.q2 = t.positive_vec5("Q2");
+    s.r1 = t.positive_vec5("R1");
+    s.r2 = t.positive_vec5("R2");
+    s.kp = t.positive_vec5("Kp");
+    s.kv = t.positive_vec5("Kv");
+    s.lambda1 = t.positive_vec5("Lambda1");
+    s.lambda2 = t.positive_vec5("Lambda2");
+    t.finish();
+  }
+  {
+    Reader t = r.sub("observer");
+    s.alpha1 = t.in_range("alpha1", 2.0 / 3.0, 1.0, true);
+    s.beta1 = t.positive("beta1");
+    s.beta2 = t.positive("beta2");
+    s.beta3 = t.positive("beta3");
+    if (!(s.beta3 < 2.0 * s.alpha1 * s.beta1 * s.beta2)) {
+      t.fail("beta3", "expected beta3 < 2 alpha1 beta1 beta2 = " +
+                          Reader::fmt(2.0 * s.alpha1 * s.beta1 * s.beta2) + " (Appendix A), got " +
+                          Reader::fmt(s.beta3));
+    }
+    t.finish();
+  }
+  {
+    Reader t = r.sub("formation");
+    const toml::node& n = t.node("adjacency");
+    const toml::array* rows = n.as_array();
+    if (rows == nullptr) t.fail("adjacency", "expected an array of rows, got " + type_name(n));
+    for (std::size_t i = 0; i < rows->size(); ++i) {
+      const toml::array* row = rows->get(i)->as_array();
+      if (row == nullptr) t.fail("adjacency", "row " + std::to_string(i) + ": expected an array");
+      std::vector<double> w;
+      for (std::size_t j = 0; j < row->size(); ++j) {
+        const toml::node& e = *row->get(j);
+        if (auto v = e.value_exact<double>()) {
+          w.push_back(*v);
+        } else if (auto iv = e.value_exact<int64_t>()) {
+          w.push_back(static_cast<double>(*iv));
+        } else {
+          t.fail("adjacency", "row " + std::to_string(i) + ", element " + std::to_string(j) +
+                                  ": expected a number, got " + type_name(e));
+        }
+      }
+      s.adjacency.push_back(w);
+    }
+    t.finish();
+  }
+  {
+    const toml::node& n = r.node("vehicles");
+    const toml::array* a = n.as_array();
+    if (a == nullptr || !a->is_array_of_tables()) {
+      r.fail("vehicles", "expected [[vehicles]] tables, got " + type_name(n));
+    }
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      Reader v(path, *a->get(i)->as_table(), "vehicles[" + std::to_string(i) + "]");
+      VehicleSpec spec;
+      spec.eta0 = v.vec5("eta0");
+      spec.nu0 = v.has("nu0") ? v.vec5("nu0") : Vec5d::Zero();
+      spec.offset = v.vec5("offset");
+      v.finish();
+      s.vehicles.push_back(spec);
+    }
+  }
+  r.finish();
+  validate_scenario(s);
+  return s;
+}
+
+}  // namespace auv::sim
