@@ -53,6 +53,10 @@ Status FormationController::step(time_us t, ControlOutput* out) {
   switch (config_.scheme) {
     case Scheme::kBackstepping:
       return step_backstepping(t, out);
+    case Scheme::kHierarchicalDlmpc:  // issue 4
+    case Scheme::kConventionalDlmpc:  // issue 5
+    case Scheme::kAstasmc:            // issue 5
+      return Status::kNotReady;
   }
   return Status::kInvalidArgument;
 }

@@ -8,21 +8,32 @@
 namespace auv {
 
 enum class Scheme : std::uint8_t {
-  kBackstepping = 0,  // saturated backstepping laws (14) + (21): the fallback, first loop
+  kBackstepping = 0,       // saturated backstepping laws (14) + (21): the fallback, first loop
+  kHierarchicalDlmpc = 1,  // scheme (a): FFTESO + position-layer and velocity-layer DLMPC
+  kConventionalDlmpc = 2,  // scheme (b): single-layer DLMPC [30] on the full dynamics + LESO
+  kAstasmc = 3,            // scheme (c): adaptive super-twisting sliding mode [23]
 };
+
+inline constexpr Scheme kAllSchemes[] = {Scheme::kBackstepping, Scheme::kHierarchicalDlmpc,
+                                         Scheme::kConventionalDlmpc, Scheme::kAstasmc};
 
 inline constexpr const char* scheme_name(Scheme s) {
   switch (s) {
     case Scheme::kBackstepping:
       return "backstepping";
+    case Scheme::kHierarchicalDlmpc:
+      return "hierarchical_dlmpc";
+    case Scheme::kConventionalDlmpc:
+      return "conventional_dlmpc";
+    case Scheme::kAstasmc:
+      return "astasmc";
   }
   return "unknown";
 }
 
 // Parses a scheme name; returns false (and leaves *out alone) for an unknown name.
 inline bool parse_scheme(const char* name, Scheme* out) {
-  static constexpr Scheme kAll[] = {Scheme::kBackstepping};
-  for (Scheme s : kAll) {
+  for (Scheme s : kAllSchemes) {
     if (std::strcmp(name, scheme_name(s)) == 0) {
       *out = s;
       return true;
@@ -31,7 +42,8 @@ inline bool parse_scheme(const char* name, Scheme* out) {
   return false;
 }
 
-// Comma-separated list of known names, for error messages.
-inline constexpr const char* kSchemeNames = "backstepping";
+// The known names, for error messages.
+inline constexpr const char* kSchemeNames =
+    "backstepping, hierarchical_dlmpc, conventional_dlmpc, astasmc";
 
 }  // namespace auv
