@@ -72,7 +72,7 @@ Status FormationController::step_backstepping(time_us t, ControlOutput* out) {
 
   const VirtualVelocity vv =
       position_virtual_law(eta, eta_dot, e, ref.eta_dot, ref.eta_ddot, g.kp, config_.limits.nu_max);
-  const Vec5 tau_d_hat = Vec5::Zero();  // no observer in this scheme
+  const Vec5 tau_d_hat = disturbance_estimate();
   const VirtualForce vf =
       velocity_virtual_law(model_, nu, vv.nu, vv.nu_dot, tau_d_hat, g.kv, config_.limits.tau_max);
   const Vec5 ve = nu - vv.nu;

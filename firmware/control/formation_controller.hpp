@@ -60,6 +60,9 @@ class FormationController {
 
  private:
   Status step_backstepping(time_us t, ControlOutput* out);
+  // Body-frame lumped disturbance estimate tau_d_hat for the prediction models and laws
+  // (zero until an observer is configured; the observer issue fills this in).
+  Vec5 disturbance_estimate() const { return Vec5::Zero(); }
   void rollout_kinematics(time_us t, const Vec5& nu_d, TrajectoryBroadcast* plan) const;
 
   ControllerConfig config_{};
