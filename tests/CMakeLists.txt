@@ -16,6 +16,7 @@ foreach(src ${AUV_UNIT_TESTS})
   target_link_libraries(${name} PRIVATE auv_sim auv_no_heap Catch2::Catch2WithMain)
   target_compile_options(${name} PRIVATE -Wall -Wextra -Werror)
   target_compile_definitions(${name} PRIVATE
-    AUV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    AUV_SOURCE_DIR="${PROJECT_SOURCE_DIR}" AUV_SIL_EXE="$<TARGET_FILE:auv_sil>")
+  add_dependencies(${name} auv_sil)
   catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES LABELS unit)
 endforeach()

@@ -46,7 +46,8 @@ VirtualVelocity position_virtual_law(const Vec5& eta, const Vec5& eta_dot, const
   out.scale = bs.s;
   out.ff_fits = bs.ff_fits;
   const Vec5 earth = eta_r_dot - bs.s * kp.cwiseProduct(e);
-  out.nu = bs.ff_fits ? Vec5(j_inv * earth) : clip(j_inv * earth, nu_max);
+  // Clipping after the scaling only removes rounding (an ulp past the bound) when ff fits.
+  out.nu = clip(j_inv * earth, nu_max);
   // d/dt [J^-1 w] = -J^-1 J' J^-1 w + J^-1 w',  w' = eta_r'' - s Kp (eta' - eta_r').
   const Mat5 j_dot = kinematics_J_dot(eta, eta_dot);
   const Vec5 earth_dot = eta_r_ddot - bs.s * kp.cwiseProduct(eta_dot - eta_r_dot);
@@ -75,7 +76,7 @@ VirtualForce velocity_virtual_law(const Model& m, const Vec5& nu, const Vec5& nu
   VirtualForce out;
   out.scale = bs.s;
   out.ff_fits = bs.ff_fits;
-  out.tau = bs.ff_fits ? Vec5(ff + bs.s * fb) : clip(ff + bs.s * fb, tau_max);
+  out.tau = clip(ff + bs.s * fb, tau_max);  // exact-box guard against rounding
   return out;
 }
 
