@@ -25,6 +25,9 @@ target_include_directories(auv_eigen SYSTEM INTERFACE ${AUV_EIGEN3_INCLUDE_DIR})
 # Fixed-size types only: no Eigen code path may reach the heap or thread-safe statics.
 target_compile_definitions(auv_eigen INTERFACE EIGEN_DONT_PARALLELIZE EIGEN_MPL2_ONLY)
 
+if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
+  enable_testing()  # the bare-metal image's symbol check and qemu self-test
+endif()
 add_subdirectory(firmware)
 add_subdirectory(hal)
 if(AUV_BUILD_HOST)

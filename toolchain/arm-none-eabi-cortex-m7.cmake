@@ -1,0 +1,25 @@
+# Cross toolchain for the vehicle computer: Cortex-M7 with the double-precision FPv5 FPU,
+# bare metal, newlib-nano. Selected by the `cortex-m7` preset (CMakePresets.json).
+set(CMAKE_SYSTEM_NAME Generic)
+set(CMAKE_SYSTEM_PROCESSOR arm)
+
+set(CMAKE_C_COMPILER arm-none-eabi-gcc)
+set(CMAKE_CXX_COMPILER arm-none-eabi-g++)
+set(CMAKE_ASM_COMPILER arm-none-eabi-gcc)
+set(CMAKE_OBJCOPY arm-none-eabi-objcopy)
+set(CMAKE_NM arm-none-eabi-nm)
+set(CMAKE_SIZE arm-none-eabi-size)
+# No OS to run a test executable on while configuring.
+set(CMAKE_TRY_COMPILE_TARGET_TYPE STATIC_LIBRARY)
+
+set(AUV_CPU_FLAGS "-mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb")
+set(CMAKE_C_FLAGS_INIT "${AUV_CPU_FLAGS} -ffunction-sections -fdata-sections")
+set(CMAKE_CXX_FLAGS_INIT "${AUV_CPU_FLAGS} -ffunction-sections -fdata-sections")
+# Our own reset handler (no crt0); newlib-nano for libm; unused sections dropped.
+set(CMAKE_EXE_LINKER_FLAGS_INIT
+    "${AUV_CPU_FLAGS} -nostartfiles --specs=nano.specs --specs=nosys.specs -Wl,--gc-sections")
+
+set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)
+set(CMAKE_FIND_ROOT_PATH_MODE_LIBRARY ONLY)
+set(CMAKE_FIND_ROOT_PATH_MODE_INCLUDE ONLY)
+set(CMAKE_FIND_ROOT_PATH_MODE_PACKAGE ONLY)
