@@ -108,3 +108,25 @@ TEST_CASE("the controller rejects non-finite navigation and reports not-ready wi
   REQUIRE(c.on_nav(nav) == Status::kNonFinite);
   REQUIRE(c.step(0, &out) == Status::kNotReady);
 }
+
+TEST_CASE("fleets of 1 and of the compile-time maximum run and converge") {
+  for (std::size_t n : {std::size_t{1}, kMaxVehicles}) {
+    Scenario s = load_scenario(kPaper);
+    s.duration = 80;
+    s.vehicles.resize(n);
+    s.adjacency.assign(n, std::vector<double>(n, 0.0));
+    for (std::size_t i = 0; i < n; ++i) {
+      // A line abreast, 5 m apart, starting 10..20 m off their slots.
+      s.vehicles[i].eta0 << 20.0 + i, 10.0 + 5.0 * i, -5.0, 0.0, 1.0;
+      s.vehicles[i].nu0.setZero();
+      s.vehicles[i].offset << 0.0, 5.0 * i, 0.0, 0.0, 0.0;
+      if (n > 1) s.adjacency[i][(i + n - 1) % n] = 1.0;
+    }
+    validate_scenario(s);
+    const Summary m = summarize(run_sil(s));
+    INFO("n = " << n << "\n" << format_summary(m, "fleet"));
+    REQUIRE(m.vehicles == n);
+    REQUIRE(m.convergence_time >= 0);
+    REQUIRE(m.force_violations == 0);
+  }
+}
