@@ -16,3 +16,9 @@ target_compile_options(auv_sim PRIVATE -Wall -Wextra -Werror -Wshadow)
 add_executable(auv_sil app/auv_sil_main.cpp)
 target_link_libraries(auv_sil PRIVATE auv_sim CLI11::CLI11)
 target_compile_options(auv_sil PRIVATE -Wall -Wextra -Werror)
+
+# Figure 4: the observers compared on one scenario (docs/observer.md).
+add_executable(auv_observers app/auv_observers_main.cpp)
+target_link_libraries(auv_observers PRIVATE auv_sim CLI11::CLI11)
+target_compile_options(auv_observers PRIVATE -Wall -Wextra -Werror)
+target_compile_definitions(auv_observers PRIVATE AUV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -14,6 +14,18 @@ bool positive(const Vec5& v) {
 
 }  // namespace
 
+ObserverSettings observer_settings(const ControllerConfig& c) {
+  ObserverSettings o;
+  o.kind = c.observer_kind;
+  o.alpha1 = c.observer.alpha1;
+  o.beta1 = c.observer.beta1;
+  o.beta2 = c.observer.beta2;
+  o.beta3 = c.observer.beta3;
+  o.leso_bandwidth = c.leso_bandwidth;
+  o.nav_period = seconds(c.nav_period);
+  return o;
+}
+
 Status validate(const ControllerConfig& c) {
   if (validate(c.nominal) != Status::kOk) return Status::kInvalidArgument;
   if (!positive(c.gains.kp) || !positive(c.gains.kv) || !positive(c.gains.lambda1) ||
@@ -28,6 +40,7 @@ Status validate(const ControllerConfig& c) {
   if (c.horizon < 1 || c.horizon > kMaxHorizon) return Status::kCapacity;
   if (c.control_period == 0 || c.nav_period == 0) return Status::kInvalidArgument;
   if (c.neighbours.count > kMaxNeighbours) return Status::kCapacity;
+  if (check(observer_settings(c)) != ObserverCheck::kOk) return Status::kInvalidArgument;
   return Status::kOk;
 }
 

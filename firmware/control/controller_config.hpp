@@ -9,6 +9,7 @@
 #include "firmware/formation/formation.hpp"
 #include "firmware/model/vehicle_params.hpp"
 #include "firmware/msg/messages.hpp"
+#include "firmware/observer/observer_settings.hpp"
 #include "firmware/reference/helix.hpp"
 
 namespace auv {
@@ -49,11 +50,17 @@ struct ControllerConfig {
   BacksteppingGains gains{};
   MpcWeights weights{};
   ObserverGains observer{};
+  ObserverKind observer_kind = ObserverKind::kFftes;  // docs/observer.md
+  real_t leso_bandwidth = R(1.0);                     // rad/s, kind leso only
   Limits limits{};
   time_us control_period = 100000;  // h = 0.1 s
   time_us nav_period = 20000;       // navigation samples at 50 Hz
   std::uint8_t horizon = static_cast<std::uint8_t>(kDefaultHorizon);
 };
+
+// The observer's settings as configured (gains, kind, nav period). check() of the result says
+// which observer gain check a configuration fails.
+ObserverSettings observer_settings(const ControllerConfig& c);
 
 // Checks ranges that every scheme relies on (positive gains and limits, horizon, periods).
 Status validate(const ControllerConfig& c);

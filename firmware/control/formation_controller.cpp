@@ -11,6 +11,9 @@ Status FormationController::configure(const ControllerConfig& config) {
   if (s != Status::kOk) return s;
   config_ = config;
   model_ = nominal_model(config.nominal);
+  if (observer_.configure(observer_settings(config), model_) != ObserverCheck::kOk) {
+    return Status::kInvalidArgument;
+  }
   configured_ = true;
   reset();
   return Status::kOk;
@@ -20,6 +23,7 @@ void FormationController::reset() {
   have_nav_ = false;
   nav_ = NavSolution{};
   applied_tau_ = Vec5::Zero();
+  observer_.reset();  // the next navigation sample re-initialises it
   for (std::size_t k = 0; k < kMaxNeighbours; ++k) have_neighbour_plan_[k] = false;
 }
 
@@ -29,6 +33,8 @@ Status FormationController::on_nav(const NavSolution& nav) {
   if (std::fabs(nav.eta[kTheta]) >= R(1.5)) return Status::kSingular;
   nav_ = nav;
   have_nav_ = true;
+  // Initialises on the first sample, re-initialises itself after a navigation gap.
+  observer_.update(nav, applied_tau_);
   return Status::kOk;
 }
 
@@ -83,6 +89,7 @@ Status FormationController::step_backstepping(time_us t, ControlOutput* out) {
   d.eta_error = e;
   d.nu_desired = vv.nu;
   d.tau_disturbance = tau_d_hat;
+  d.d_hat = observer_.d_hat();
   d.v_p = lyapunov_position(e, g.lambda1);
   d.v_v = lyapunov_velocity(ve, g.lambda2, d.v_p);
   d.v_p_rate_cmd = lyapunov_position_rate(eta, e, vv.nu, ref.eta_dot, g.lambda1);

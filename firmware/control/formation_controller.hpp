@@ -11,6 +11,7 @@
 #include "firmware/control/controller_config.hpp"
 #include "firmware/core/status.hpp"
 #include "firmware/msg/messages.hpp"
+#include "firmware/observer/disturbance_observer.hpp"
 
 namespace auv {
 
@@ -21,6 +22,7 @@ struct StepDiagnostics {
   Vec5 eta_error = Vec5::Zero();        // eta - eta_ir (angles wrapped)
   Vec5 nu_desired = Vec5::Zero();       // nu_d handed to the velocity loop
   Vec5 tau_disturbance = Vec5::Zero();  // tau_d_hat used (zero without an observer)
+  Vec5 d_hat = Vec5::Zero();            // observer's earth-frame estimate d_hat (z3)
   real_t v_p = 0;                       // (12)
   real_t v_v = 0;                       // (19)
   real_t v_p_rate_cmd = 0;              // (13) with the commanded nu_d
@@ -57,12 +59,13 @@ class FormationController {
   Status step(time_us t, ControlOutput* out);
 
   const ControllerConfig& config() const { return config_; }
+  const DisturbanceObserver& observer() const { return observer_; }
 
  private:
   Status step_backstepping(time_us t, ControlOutput* out);
   // Body-frame lumped disturbance estimate tau_d_hat for the prediction models and laws
-  // (zero until an observer is configured; the observer issue fills this in).
-  Vec5 disturbance_estimate() const { return Vec5::Zero(); }
+  // (zero for observer kind none or before the first navigation sample).
+  Vec5 disturbance_estimate() const { return observer_.tau_d_hat(); }
   void rollout_kinematics(time_us t, const Vec5& nu_d, TrajectoryBroadcast* plan) const;
 
   ControllerConfig config_{};
@@ -71,6 +74,7 @@ class FormationController {
   bool have_nav_ = false;
   NavSolution nav_{};
   Vec5 applied_tau_ = Vec5::Zero();
+  DisturbanceObserver observer_{};
   std::array<TrajectoryBroadcast, kMaxNeighbours> neighbour_plan_{};
   std::array<bool, kMaxNeighbours> have_neighbour_plan_{};
 };

@@ -76,6 +76,10 @@ ControllerConfig controller_config(const Scenario& s, std::size_t i) {
   c.observer.beta1 = static_cast<real_t>(s.beta1);
   c.observer.beta2 = static_cast<real_t>(s.beta2);
   c.observer.beta3 = static_cast<real_t>(s.beta3);
+  if (!parse_observer_kind(s.observer_kind.c_str(), &c.observer_kind)) {
+    throw std::runtime_error("unknown observer kind " + s.observer_kind);
+  }
+  c.leso_bandwidth = static_cast<real_t>(s.leso_bandwidth);
   c.limits.nu_max = to_real(s.nu_max);
   c.limits.tau_max = to_real(s.tau_max);
   c.limits.z_min = static_cast<real_t>(s.z_min);
@@ -122,10 +126,13 @@ RunLog run_sil(const Scenario& s, const RunOptions& options) {
     x0.eta = s.vehicles[i].eta0;
     x0.nu = s.vehicles[i].nu0;
     plants.emplace_back(plant_spec(s, i), x0);
-    const Status st = controllers[i].configure(controller_config(s, i));
+    const ControllerConfig cfg = controller_config(s, i);
+    const Status st = controllers[i].configure(cfg);
     if (st != Status::kOk) {
+      const ObserverCheck oc = check(observer_settings(cfg));
       throw std::runtime_error("vehicle " + std::to_string(i + 1) +
-                               ": controller rejected its configuration: " + to_string(st));
+                               ": controller rejected its configuration: " + to_string(st) +
+                               (oc != ObserverCheck::kOk ? std::string(": ") + to_string(oc) : ""));
     }
     nav_rng.emplace_back(sub_seed(s.seed, 2, i));
   }

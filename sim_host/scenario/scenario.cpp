@@ -8,6 +8,7 @@
 
 #include "firmware/control/scheme.hpp"
 #include "firmware/core/config.hpp"
+#include "firmware/observer/observer_kind.hpp"
 
 namespace auv::sim {
 namespace {
@@ -254,6 +255,11 @@ void validate_scenario(const Scenario& s) {
            "initial pitch must be inside limits.theta_max (" + Reader::fmt(s.theta_max) + ")");
     }
   }
+  ObserverKind observer_kind;
+  if (!parse_observer_kind(s.observer_kind.c_str(), &observer_kind)) {
+    fail("observer.kind", "unknown observer \"" + s.observer_kind +
+                              "\"; expected one of: " + std::string(kObserverKindNames));
+  }
   Scheme scheme;
   if (!parse_scheme(s.scheme.c_str(), &scheme)) {
     fail("scenario.scheme",
@@ -361,6 +367,15 @@ Scenario load_scenario(const std::string& path) {
                           Reader::fmt(2.0 * s.alpha1 * s.beta1 * s.beta2) + " (Appendix A), got " +
                           Reader::fmt(s.beta3));
     }
+    if (t.has("kind")) {
+      s.observer_kind = t.string("kind");
+      ObserverKind kind;
+      if (!parse_observer_kind(s.observer_kind.c_str(), &kind)) {
+        t.fail("kind", "unknown observer \"" + s.observer_kind +
+                           "\"; expected one of: " + std::string(kObserverKindNames));
+      }
+    }
+    if (t.has("leso_bandwidth")) s.leso_bandwidth = t.positive("leso_bandwidth");
     t.finish();
   }
   {

@@ -63,6 +63,10 @@ struct Scenario {
   // Table 2.
   Vec5d q1, qij, q2, r1, r2, kp, kv, lambda1, lambda2;
   double alpha1 = 0.75, beta1 = 0.8, beta2 = 0.7, beta3 = 0.2;
+  // Observer kind (observer.kind, optional, default the paper's "fftes") and the linear ESO's
+  // bandwidth (observer.leso_bandwidth, optional, rad/s). docs/scenario.md, docs/observer.md.
+  std::string observer_kind = "fftes";
+  double leso_bandwidth = 1.0;
 
   std::vector<VehicleSpec> vehicles;
   std::vector<std::vector<double>> adjacency;  // a_ij: i receives from j
