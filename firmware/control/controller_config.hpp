@@ -3,6 +3,7 @@
 
 #include <cstdint>
 
+#include "firmware/control/astasmc.hpp"
 #include "firmware/control/backstepping.hpp"
 #include "firmware/control/scheme.hpp"
 #include "firmware/core/config.hpp"
@@ -53,6 +54,7 @@ struct ControllerConfig {
   time_us control_period = 100000;  // h = 0.1 s
   time_us nav_period = 20000;       // navigation samples at 50 Hz
   std::uint8_t horizon = static_cast<std::uint8_t>(kDefaultHorizon);
+  AstasmcGains astasmc = astasmc_gains_default();  // scheme (c) only
 };
 
 // Checks ranges that every scheme relies on (positive gains and limits, horizon, periods).

@@ -11,6 +11,11 @@ Status FormationController::configure(const ControllerConfig& config) {
   if (s != Status::kOk) return s;
   config_ = config;
   model_ = nominal_model(config.nominal);
+  if (config.scheme == Scheme::kAstasmc) {
+    const Status sa = astasmc_.configure(config.astasmc, model_, config.limits.tau_max,
+                                         seconds(config.control_period));
+    if (sa != Status::kOk) return sa;
+  }
   configured_ = true;
   reset();
   return Status::kOk;
@@ -21,6 +26,7 @@ void FormationController::reset() {
   nav_ = NavSolution{};
   applied_tau_ = Vec5::Zero();
   for (std::size_t k = 0; k < kMaxNeighbours; ++k) have_neighbour_plan_[k] = false;
+  astasmc_.reset();
 }
 
 Status FormationController::on_nav(const NavSolution& nav) {
@@ -54,9 +60,10 @@ Status FormationController::step(time_us t, ControlOutput* out) {
     case Scheme::kBackstepping:
       return step_backstepping(t, out);
     case Scheme::kHierarchicalDlmpc:  // issue 4
-    case Scheme::kConventionalDlmpc:  // issue 5
-    case Scheme::kAstasmc:            // issue 5
+    case Scheme::kConventionalDlmpc:  // issue 5, on issue 4's solver
       return Status::kNotReady;
+    case Scheme::kAstasmc:
+      return step_astasmc(t, out);
   }
   return Status::kInvalidArgument;
 }
@@ -97,6 +104,45 @@ Status FormationController::step_backstepping(time_us t, ControlOutput* out) {
   out->command.stamp = t;
   out->command.tau = vf.tau;
   rollout_kinematics(t, vv.nu, &out->plan);
+  return Status::kOk;
+}
+
+// Scheme (c). Neighbours' states come from their last broadcasts (one control step old): the
+// broadcast sample nearest to t and its forward difference (see neighbour_state()).
+Status FormationController::step_astasmc(time_us t, ControlOutput* out) {
+  const ReferenceSample ref = helix_reference(config_.reference, seconds(t));
+  std::array<NeighbourState, kMaxNeighbours> nb{};
+  for (std::uint8_t k = 0; k < config_.neighbours.count; ++k) {
+    if (have_neighbour_plan_[k]) nb[k] = neighbour_state(neighbour_plan_[k], t);
+  }
+  AstasmcInput in;
+  in.eta = nav_.eta;
+  in.nu = nav_.nu;
+  in.eta_ir = ref.eta + config_.offset;
+  in.eta_r_dot = ref.eta_dot;
+  in.eta_r_ddot = ref.eta_ddot;
+  in.neighbours = &config_.neighbours;
+  in.neighbour = nb.data();
+  in.neighbour_valid = have_neighbour_plan_.data();
+  AstasmcOutput a;
+  const Status st = astasmc_.step(in, &a);
+  if (st != Status::kOk) return st;
+
+  StepDiagnostics& d = out->diag;
+  d = StepDiagnostics{};
+  d.scheme = Scheme::kAstasmc;
+  d.eta_error = pose_error(nav_.eta, in.eta_ir);
+  // The velocity the law asks for one step ahead (ASTASMC has no velocity layer).
+  d.nu_desired = nav_.nu + seconds(config_.control_period) * a.nu_dot_cmd;
+  d.v_p = lyapunov_position(d.eta_error, config_.gains.lambda1);
+  d.tau_scale = a.saturated ? R(0) : R(1);
+  d.status = Status::kOk;
+
+  out->command.stamp = t;
+  out->command.tau = a.tau;
+  // Broadcast the current pose and the measured velocity held over the horizon: the
+  // neighbours' sliding surfaces need the present state, not a plan.
+  rollout_kinematics(t, nav_.nu, &out->plan);
   return Status::kOk;
 }
 

@@ -8,6 +8,7 @@
 #include <array>
 #include <cstdint>
 
+#include "firmware/control/astasmc.hpp"
 #include "firmware/control/controller_config.hpp"
 #include "firmware/core/status.hpp"
 #include "firmware/msg/messages.hpp"
@@ -60,6 +61,7 @@ class FormationController {
 
  private:
   Status step_backstepping(time_us t, ControlOutput* out);
+  Status step_astasmc(time_us t, ControlOutput* out);
   // Body-frame lumped disturbance estimate tau_d_hat for the prediction models and laws
   // (zero until an observer is configured; the observer issue fills this in).
   Vec5 disturbance_estimate() const { return Vec5::Zero(); }
@@ -73,6 +75,7 @@ class FormationController {
   Vec5 applied_tau_ = Vec5::Zero();
   std::array<TrajectoryBroadcast, kMaxNeighbours> neighbour_plan_{};
   std::array<bool, kMaxNeighbours> have_neighbour_plan_{};
+  AstasmcLaw astasmc_{};  // scheme (c) state
 };
 
 }  // namespace auv

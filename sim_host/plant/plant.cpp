@@ -13,7 +13,14 @@ Vec5d Plant::saturate(const Vec5d& tau) const {
 void Plant::derivative(double t, const PlantState& x, const Vec5d& tau, PlantState* dx) const {
   dx->eta = kinematics_J(x.eta) * x.nu;
   const Vec5d force = tau + spec_.disturbance.force(t, x.nu);
-  dx->nu = spec_.model.nu_dot(x.eta, x.nu, force);
+  if (!spec_.current.active()) {
+    dx->nu = spec_.model.nu_dot(x.eta, x.nu, force);
+    return;
+  }
+  // Damping acts on the velocity relative to the water (see current.hpp).
+  const Vec5d nu_r = x.nu - spec_.current.body_velocity(t, x.eta);
+  const Model5d& m = spec_.model;
+  dx->nu = (force - m.coriolis(x.nu) - m.damping(nu_r) - m.gravity(x.eta)).cwiseQuotient(m.mass);
 }
 
 void Plant::step(double t, double dt, const Vec5d& tau_cmd) {

@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 
 #include "firmware/model/auv_model.hpp"
+#include "sim_host/plant/current.hpp"
 #include "sim_host/plant/disturbance.hpp"
 
 namespace auv::sim {
@@ -21,6 +22,7 @@ struct PlantSpec {
   Model5d model{};  // true M, C, D coefficients and restoring moment
   DisturbanceSpec disturbance{};
   Vec5d tau_max = Vec5d::Constant(500.0);  // actuator saturation (N, N m)
+  CurrentSpec current{};                   // earth-frame ocean current (zero: none)
 };
 
 class Plant {

@@ -84,6 +84,16 @@ ControllerConfig controller_config(const Scenario& s, std::size_t i) {
   c.control_period = micros(s.control_period);
   c.nav_period = micros(s.nav_period);
   c.horizon = static_cast<std::uint8_t>(s.horizon);
+  c.astasmc.lambda = to_real(s.astasmc.lambda);
+  c.astasmc.mu = to_real(s.astasmc.mu);
+  c.astasmc.alpha_init = to_real(s.astasmc.alpha_init);
+  c.astasmc.alpha_min = to_real(s.astasmc.alpha_min);
+  c.astasmc.alpha_max = to_real(s.astasmc.alpha_max);
+  c.astasmc.v_max = to_real(s.astasmc.v_max);
+  c.astasmc.omega1 = static_cast<real_t>(s.astasmc.omega1);
+  c.astasmc.gamma1 = static_cast<real_t>(s.astasmc.gamma1);
+  c.astasmc.epsilon = static_cast<real_t>(s.astasmc.epsilon);
+  c.astasmc.leader_gain = static_cast<real_t>(s.astasmc.leader_gain);
   return c;
 }
 
@@ -107,6 +117,7 @@ PlantSpec plant_spec(const Scenario& s, std::size_t i) {
                          s.restoring_moment ? (s.z_g * w - s.z_b * w) : 0.0);
   p.disturbance = s.disturbance;
   p.tau_max = s.tau_max;
+  p.current = s.current;
   return p;
 }
 

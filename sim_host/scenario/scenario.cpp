@@ -6,6 +6,7 @@
 #include <set>
 #include <sstream>
 
+#include "firmware/control/astasmc.hpp"
 #include "firmware/control/scheme.hpp"
 #include "firmware/core/config.hpp"
 
@@ -200,7 +201,61 @@ void read_vehicle_model(Reader r, Scenario* s) {
   r.finish();
 }
 
+// Optional [current]: every key optional, defaults = no current.
+void read_current(Reader r, CurrentSpec* c) {
+  auto vec3 = [&](const std::string& key) {
+    const std::vector<double> v = r.numbers(key, 3);
+    return Eigen::Vector3d(v[0], v[1], v[2]);
+  };
+  if (r.has("mean")) c->mean = vec3("mean");
+  if (r.has("amplitude")) c->amplitude = vec3("amplitude");
+  if (r.has("period")) c->period = r.positive("period");
+  if (r.has("phase")) c->phase = r.number("phase");
+  r.finish();
+}
+
+// Optional [astasmc]: every key optional, defaults = the firmware's tuned gains.
+void read_astasmc(Reader r, AstasmcSettings* a) {
+  auto vec = [&](const std::string& key, Vec5d* out) {
+    if (r.has(key)) *out = r.positive_vec5(key);
+  };
+  auto scalar = [&](const std::string& key, double* out) {
+    if (r.has(key)) *out = r.positive(key);
+  };
+  vec("lambda", &a->lambda);
+  vec("mu", &a->mu);
+  vec("alpha_init", &a->alpha_init);
+  vec("alpha_min", &a->alpha_min);
+  vec("alpha_max", &a->alpha_max);
+  vec("v_max", &a->v_max);
+  scalar("omega1", &a->omega1);
+  scalar("gamma1", &a->gamma1);
+  scalar("epsilon", &a->epsilon);
+  scalar("leader_gain", &a->leader_gain);
+  for (int k = 0; k < 5; ++k) {
+    if (a->alpha_min[k] > a->alpha_init[k] || a->alpha_init[k] > a->alpha_max[k]) {
+      r.fail("alpha_init",
+             "expected alpha_min <= alpha_init <= alpha_max in element " + std::to_string(k));
+    }
+  }
+  r.finish();
+}
+
 }  // namespace
+
+AstasmcSettings::AstasmcSettings() {
+  const AstasmcGains g = astasmc_gains_default();
+  lambda = g.lambda.cast<double>();
+  mu = g.mu.cast<double>();
+  alpha_init = g.alpha_init.cast<double>();
+  alpha_min = g.alpha_min.cast<double>();
+  alpha_max = g.alpha_max.cast<double>();
+  v_max = g.v_max.cast<double>();
+  omega1 = static_cast<double>(g.omega1);
+  gamma1 = static_cast<double>(g.gamma1);
+  epsilon = static_cast<double>(g.epsilon);
+  leader_gain = static_cast<double>(g.leader_gain);
+}
 
 void validate_scenario(const Scenario& s) {
   auto fail = [&](const std::string& field, const std::string& what) {
@@ -321,6 +376,7 @@ Scenario load_scenario(const std::string& path) {
     s.disturbance.angular_rate = t.nonneg_vec5("angular_rate");
     t.finish();
   }
+  if (r.has("current")) read_current(r.sub("current"), &s.current);
   {
     Reader t = r.sub("navigation");
     s.eta_noise = t.nonneg_vec5("eta_noise");
@@ -363,6 +419,7 @@ Scenario load_scenario(const std::string& path) {
     }
     t.finish();
   }
+  if (r.has("astasmc")) read_astasmc(r.sub("astasmc"), &s.astasmc);
   {
     Reader t = r.sub("formation");
     const toml::node& n = t.node("adjacency");

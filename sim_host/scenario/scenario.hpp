@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "sim_host/plant/current.hpp"
 #include "sim_host/plant/disturbance.hpp"
 
 namespace auv::sim {
@@ -23,6 +24,13 @@ struct VehicleSpec {
   Vec5d eta0 = Vec5d::Zero();    // initial pose [x y z theta psi]
   Vec5d nu0 = Vec5d::Zero();     // initial body velocity
   Vec5d offset = Vec5d::Zero();  // d_ir
+};
+
+// Scheme (c) gains, optional [astasmc] table; defaults = astasmc_gains_default() (firmware).
+struct AstasmcSettings {
+  Vec5d lambda, mu, alpha_init, alpha_min, alpha_max, v_max;
+  double omega1 = 0, gamma1 = 0, epsilon = 0, leader_gain = 0;
+  AstasmcSettings();  // the firmware defaults
 };
 
 struct Scenario {
@@ -52,6 +60,7 @@ struct Scenario {
   double random_uncertainty = 0.0;  // r: per-coefficient, per-vehicle, drawn from the seed
   bool restoring_moment = true;     // plant includes (z_G W - z_B B) sin(theta)
   DisturbanceSpec disturbance;
+  CurrentSpec current;  // optional [current] table; default: no current (the paper's sea)
 
   // Navigation noise (standard deviation per component, white, Gaussian).
   Vec5d eta_noise = Vec5d::Zero(), nu_noise = Vec5d::Zero();
@@ -63,6 +72,7 @@ struct Scenario {
   // Table 2.
   Vec5d q1, qij, q2, r1, r2, kp, kv, lambda1, lambda2;
   double alpha1 = 0.75, beta1 = 0.8, beta2 = 0.7, beta3 = 0.2;
+  AstasmcSettings astasmc;  // optional [astasmc] table
 
   std::vector<VehicleSpec> vehicles;
   std::vector<std::vector<double>> adjacency;  // a_ij: i receives from j
