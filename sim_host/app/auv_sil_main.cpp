@@ -1,8 +1,13 @@
-// auv_sil: runs a scenario in the in-process, lockstep SIL and writes its results.
+// auv_sil: runs scenarios in the in-process, lockstep SIL and writes their results.
 //
-//   auv_sil --scenario sim_host/scenarios/paper.toml --out results/paper
+//   auv_sil --scenario sim_host/scenarios/paper.toml --out results/paper   (one scheme, as before)
+//   auv_sil run --scenario ... [--scheme NAME]                             (same, as a subcommand)
+//   auv_sil compare --scenario sim_host/scenarios/paper.toml               (schemes a, b, c + table
+//                                                                           + figures)
+//   auv_sil montecarlo --scenario ... --seeds 16 -j 2 [--emit-commands]
+//   auv_sil merge results/harder_sea_mc                                    (median / worst table)
 //
-// Writes <out>/<scheme>/run.csv and summary.json, prints the summary with its definitions.
+// See docs/results.md for the results layout and campaign recipes.
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -11,41 +16,48 @@
 #include <fstream>
 #include <iostream>
 
+#include "sim_host/compare/compare.hpp"
 #include "sim_host/metrics/metrics.hpp"
 #include "sim_host/output/csv_log.hpp"
 #include "sim_host/runner/sil_runner.hpp"
 #include "sim_host/scenario/scenario.hpp"
 
-int main(int argc, char** argv) {
-  CLI::App app{"auv_sil: lockstep software-in-the-loop run of the AUV formation controller"};
+#ifndef AUV_SOURCE_DIR
+#define AUV_SOURCE_DIR "."
+#endif
+
+namespace {
+
+struct RunArgs {
   std::string scenario_path;
   std::string out_dir = "results";
   std::string scheme;
   double duration = -1;
   long long seed = -1;
   bool quiet = false;
-  app.add_option("-s,--scenario", scenario_path, "Scenario file (TOML)")->required();
-  app.add_option("-o,--out", out_dir, "Results folder (created)")->capture_default_str();
-  app.add_option("--scheme", scheme, "Override the scenario's controller scheme");
-  app.add_option("--duration", duration, "Override the run length (s)");
-  app.add_option("--seed", seed, "Override the random seed");
-  app.add_flag("-q,--quiet", quiet, "Print only errors");
-  CLI11_PARSE(app, argc, argv);
+};
 
+int run_single(const RunArgs& a) {
   auv::sim::Scenario s;
   try {
-    s = auv::sim::load_scenario(scenario_path);
-    if (!scheme.empty()) s.scheme = scheme;
-    if (duration > 0) s.duration = duration;
-    if (seed >= 0) s.seed = static_cast<std::uint64_t>(seed);
+    s = auv::sim::load_scenario(a.scenario_path);
+    if (!a.scheme.empty()) s.scheme = a.scheme;
+    if (a.duration > 0) s.duration = a.duration;
+    if (a.seed >= 0) s.seed = static_cast<std::uint64_t>(a.seed);
     auv::sim::validate_scenario(s);
   } catch (const auv::sim::ScenarioError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;
   }
+  const std::string why = auv::sim::scheme_unavailable_reason(s, s.scheme);
+  if (!why.empty()) {
+    std::cerr << "error: scheme '" << s.scheme << "' is not available in this build: " << why
+              << "\n";
+    return 5;
+  }
 
   auv::sim::RunOptions opt;
-  opt.progress = !quiet && isatty(STDERR_FILENO);
+  opt.progress = !a.quiet && isatty(STDERR_FILENO);
   auv::sim::RunLog log;
   try {
     log = auv::sim::run_sil(s, opt);
@@ -55,7 +67,7 @@ int main(int argc, char** argv) {
   }
   const auv::sim::Summary sum = auv::sim::summarize(log);
 
-  const std::filesystem::path dir = std::filesystem::path(out_dir) / s.scheme;
+  const std::filesystem::path dir = std::filesystem::path(a.out_dir) / s.scheme;
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) {
@@ -67,7 +79,7 @@ int main(int argc, char** argv) {
     return 4;
   }
   std::ofstream(dir / "summary.json") << auv::sim::summary_json(sum, s.name, s.scheme);
-  if (!quiet) {
+  if (!a.quiet) {
     std::cout << auv::sim::format_summary(sum,
                                           "scenario '" + s.name + "', scheme '" + s.scheme + "', " +
                                               std::to_string(s.vehicles.size()) + " vehicles, " +
@@ -75,4 +87,125 @@ int main(int argc, char** argv) {
     std::cout << "  results written to    " << dir.string() << "/{run.csv,summary.json}\n";
   }
   return 0;
+}
+
+void add_run_options(CLI::App* app, RunArgs* a, bool required) {
+  auto* opt = app->add_option("-s,--scenario", a->scenario_path, "Scenario file (TOML)");
+  if (required) opt->required();
+  app->add_option("-o,--out", a->out_dir, "Results folder (created)")->capture_default_str();
+  app->add_option("--scheme", a->scheme, "Override the scenario's controller scheme");
+  app->add_option("--duration", a->duration, "Override the run length (s)");
+  app->add_option("--seed", a->seed, "Override the random seed");
+  app->add_flag("-q,--quiet", a->quiet, "Print only errors");
+}
+
+// The compare options shared by `compare` and `montecarlo`.
+void add_compare_options(CLI::App* app, auv::sim::CompareOptions* c, std::string* extra,
+                         std::string* only) {
+  app->add_option("-s,--scenario", c->scenario_path, "Scenario file (TOML)")->required();
+  app->add_option("--schemes", *extra,
+                  "More schemes to run besides (a), (b), (c), comma-separated (e.g. backstepping)");
+  app->add_option("--only", *only,
+                  "Run exactly these schemes instead (comma-separated names or a, b, c)");
+  app->add_option("--duration", c->duration, "Override the run length (s)");
+  app->add_flag("-q,--quiet", c->quiet, "Print only errors");
+}
+
+std::string self_path(const char* argv0) {
+  char buf[4096];
+  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n > 0) return std::string(buf, static_cast<std::size_t>(n));
+  return std::filesystem::absolute(argv0).string();
+}
+
+bool resolve_schemes(auv::sim::CompareOptions* c, const std::string& extra,
+                     const std::string& only) {
+  try {
+    if (!only.empty()) {
+      c->schemes = auv::sim::parse_scheme_list(only);
+    } else {
+      c->schemes = auv::sim::paper_schemes();
+      for (const std::string& s : auv::sim::parse_scheme_list(extra)) {
+        if (std::find(c->schemes.begin(), c->schemes.end(), s) == c->schemes.end()) {
+          c->schemes.push_back(s);
+        }
+      }
+    }
+  } catch (const auv::sim::ScenarioError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"auv_sil: lockstep software-in-the-loop runs of the AUV formation controller"};
+  app.require_subcommand(0, 1);
+
+  RunArgs top;
+  add_run_options(&app, &top, false);
+
+  RunArgs run_args;
+  CLI::App* run = app.add_subcommand("run", "Run one scenario with one scheme");
+  add_run_options(run, &run_args, true);
+
+  auv::sim::CompareOptions cmp;
+  std::string cmp_extra, cmp_only;
+  bool cmp_no_plots = false;
+  CLI::App* compare =
+      app.add_subcommand("compare", "Run a scenario for schemes (a), (b), (c): table + figures");
+  add_compare_options(compare, &cmp, &cmp_extra, &cmp_only);
+  compare->add_option("-o,--out", cmp.out_root, "Results root; writes <out>/<scenario name>/")
+      ->capture_default_str();
+  compare->add_option("--folder", cmp.folder, "Exact results folder (overrides --out)");
+  compare->add_option("--seed", cmp.seed, "Override the random seed");
+  compare->add_flag("--no-plots", cmp_no_plots, "Do not call the plotting script");
+  cmp.plot_script = std::string(AUV_SOURCE_DIR) + "/scripts/plot_results.py";
+  compare->add_option("--plot-script", cmp.plot_script, "Plotting script")->capture_default_str();
+  compare->add_option("--python", cmp.python, "Python with matplotlib")->capture_default_str();
+
+  auv::sim::MonteCarloOptions mc;
+  std::string mc_extra, mc_only;
+  CLI::App* montecarlo = app.add_subcommand(
+      "montecarlo", "K seeds of a scenario in parallel processes, then the median/worst table");
+  add_compare_options(montecarlo, &mc.base, &mc_extra, &mc_only);
+  montecarlo
+      ->add_option("-o,--out", mc.base.out_root,
+                   "Results root; writes <out>/<scenario name>_mc/seed_NNNN/")
+      ->capture_default_str();
+  montecarlo->add_option("--folder", mc.base.folder, "Exact campaign folder (overrides --out)");
+  montecarlo->add_option("-k,--seeds", mc.seeds, "Number of seeds K")->capture_default_str();
+  montecarlo->add_option("--first-seed", mc.first_seed, "First seed")->capture_default_str();
+  montecarlo->add_option("-j,--jobs", mc.jobs, "Parallel processes")->capture_default_str();
+  montecarlo->add_flag("--emit-commands", mc.emit_commands,
+                       "Print one command per seed (for GNU parallel / Slurm) and exit");
+
+  std::string merge_dir;
+  bool merge_quiet = false;
+  CLI::App* merge =
+      app.add_subcommand("merge", "Build the Monte Carlo table from seed_*/<scheme>/summary.json");
+  merge->add_option("folder", merge_dir, "Campaign folder")->required();
+  merge->add_flag("-q,--quiet", merge_quiet, "Print only errors");
+
+  CLI11_PARSE(app, argc, argv);
+
+  if (*run) return run_single(run_args);
+  if (*compare) {
+    if (!resolve_schemes(&cmp, cmp_extra, cmp_only)) return 2;
+    cmp.plots = !cmp_no_plots;
+    return auv::sim::run_compare(cmp, std::cout, std::cerr);
+  }
+  if (*montecarlo) {
+    if (!resolve_schemes(&mc.base, mc_extra, mc_only)) return 2;
+    mc.self = self_path(argv[0]);
+    return auv::sim::run_montecarlo(mc, std::cout, std::cerr);
+  }
+  if (*merge) return auv::sim::run_merge(merge_dir, merge_quiet, std::cout, std::cerr);
+  if (top.scenario_path.empty()) {
+    std::cerr << app.help();
+    return 2;
+  }
+  return run_single(top);
 }
