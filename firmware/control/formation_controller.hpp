@@ -8,6 +8,7 @@
 #include <array>
 #include <cstdint>
 
+#include "firmware/control/astasmc.hpp"
 #include "firmware/control/controller_config.hpp"
 #include "firmware/core/status.hpp"
 #include "firmware/msg/messages.hpp"
@@ -63,6 +64,7 @@ class FormationController {
 
  private:
   Status step_backstepping(time_us t, ControlOutput* out);
+  Status step_astasmc(time_us t, ControlOutput* out);
   // Body-frame lumped disturbance estimate tau_d_hat for the prediction models and laws
   // (zero for observer kind none or before the first navigation sample).
   Vec5 disturbance_estimate() const { return observer_.tau_d_hat(); }
@@ -77,6 +79,7 @@ class FormationController {
   DisturbanceObserver observer_{};
   std::array<TrajectoryBroadcast, kMaxNeighbours> neighbour_plan_{};
   std::array<bool, kMaxNeighbours> have_neighbour_plan_{};
+  AstasmcLaw astasmc_{};  // scheme (c) state
 };
 
 }  // namespace auv
