@@ -85,6 +85,7 @@ DisturbanceObserver::Injection DisturbanceObserver::injection(real_t e) const {
 // fallback and a fixed iteration cap.
 real_t DisturbanceObserver::solve_implicit(real_t s, real_t c1, real_t c2, real_t c3) {
   if (s == R(0)) return R(0);
+  if (settings_.kind == ObserverKind::kLeso) return s / (R(1) + c1 + c2 + c3);  // g is linear
   const real_t t = std::fabs(s);
   auto g = [&](real_t x) {
     const Injection j = injection(x);
@@ -123,6 +124,38 @@ real_t DisturbanceObserver::solve_implicit(real_t s, real_t c1, real_t c2, real_
   return s > R(0) ? x : -x;
 }
 
+// One backward-Euler step in the injection: with e = e1 at the end of the step,
+//   z3+ = z3 - h k3 chi3(e),  z2+ = z2 + h (z3+ + a - k2 chi2(e)),  z1+ = z1 + h (z2+ - k1
+//   chi1(e)),
+// and e = z1+ - eta, which gives e + h k1 chi1(e) + h^2 k2 chi2(e) + h^3 k3 chi3(e) = s with
+// s = z1 + h z2 + h^2 (z3 + a) - eta: one scalar equation per axis.
+void DisturbanceObserver::step_implicit(const Vec5& eta, const Vec5& a, real_t h) {
+  // Innovation the step would have without correction (angles wrapped).
+  const Vec5 s = pose_error(z1_ + h * z2_ + (h * h) * (z3_ + a), eta);
+  const real_t c1 = h * k1_, c2 = h * h * k2_, c3 = h * h * h * k3_;
+  for (int k = 0; k < 5; ++k) {
+    const real_t e = solve_implicit(s[k], c1, c2, c3);  // e1 at the end of the step
+    const Injection j = injection(e);
+    z3_[k] -= h * k3_ * j.chi3;
+    z2_[k] += h * (z3_[k] + a[k] - k2_ * j.chi2);
+    z1_[k] = eta[k] + e;
+  }
+}
+
+// The model terms -f(mu) mu + J M*^-1 tau over [t_k, t_k + h], explicit, at the interval's
+// midpoint: the pose halfway between the two samples, and the velocity z2 + h (z3 + a0). The
+// semi-implicit step leaves z2(t_k) ~ mu(t_k - h/2) (for a constant acceleration A the fixed
+// point has e2 = -h A / 2), so z2 + h mu_dot ~ mu(t_k + h/2). Evaluating at the start instead
+// leaves an O(h) bias in d_hat whenever the vehicle turns (docs/observer.md).
+Vec5 DisturbanceObserver::model_acceleration(const Vec5& eta, const Vec5& tau, real_t h) const {
+  const Vec5 pose = eta_ + R(0.5) * pose_error(eta, eta_);
+  const Vec5 input = earth_acceleration(model_, pose, tau);
+  if (!uses_drift()) return input;
+  const Vec5 a0 = input - extended_drift(model_, pose, z2_);
+  const Vec5 mu_mid = z2_ + h * (z3_ + a0);
+  return input - extended_drift(model_, pose, mu_mid);
+}
+
 ObserverUpdate DisturbanceObserver::update(const NavSolution& nav, const Vec5& tau_applied) {
   if (!configured_ || settings_.kind == ObserverKind::kNone) return ObserverUpdate::kDisabled;
   if (!all_finite(nav.eta) || !all_finite(nav.nu) || !all_finite(tau_applied)) {
@@ -143,18 +176,24 @@ ObserverUpdate DisturbanceObserver::update(const NavSolution& nav, const Vec5& t
   }
 
   const Vec5& eta = nav.eta;
-  // Model terms, explicit: evaluated at the current estimate and the measured pose.
-  Vec5 a = earth_acceleration(model_, eta, tau_applied);
-  if (uses_drift()) a -= extended_drift(model_, eta, z2_);
-  // Innovation the step would have without correction (angles wrapped).
-  const Vec5 s = pose_error(z1_ + h * z2_ + (h * h) * (z3_ + a), eta);
-  const real_t c1 = h * k1_, c2 = h * h * k2_, c3 = h * h * h * k3_;
-  for (int k = 0; k < 5; ++k) {
-    const real_t e = solve_implicit(s[k], c1, c2, c3);  // e1 at the end of the step
-    const Injection j = injection(e);
-    z3_[k] -= h * k3_ * j.chi3;
-    z2_[k] += h * (z3_[k] + a[k] - k2_ * j.chi2);
-    z1_[k] = eta[k] + e;
+  Vec5 a;
+  if (settings_.discretisation == ObserverDiscretisation::kExplicitEuler) {
+    // Textbook forward Euler: model terms at the start of the interval.
+    a = earth_acceleration(model_, eta_, tau_applied);
+    if (uses_drift()) a -= extended_drift(model_, eta_, z2_);
+  } else {
+    a = model_acceleration(eta, tau_applied, h);
+  }
+  if (settings_.discretisation == ObserverDiscretisation::kExplicitEuler) {
+    const Vec5 e1 = pose_error(z1_, eta);  // innovation at the start of the step
+    for (int k = 0; k < 5; ++k) {
+      const Injection j = injection(e1[k]);
+      z1_[k] += h * (z2_[k] - k1_ * j.chi1);
+      z2_[k] += h * (z3_[k] + a[k] - k2_ * j.chi2);
+      z3_[k] -= h * k3_ * j.chi3;
+    }
+  } else {
+    step_implicit(eta, a, h);
   }
   z1_[kTheta] = wrap_angle(z1_[kTheta]);
   z1_[kPsi] = wrap_angle(z1_[kPsi]);

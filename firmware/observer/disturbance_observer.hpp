@@ -77,6 +77,8 @@ class DisturbanceObserver {
   Injection injection(real_t e) const;
   // Solves e + c1 chi1(e) + c2 chi2(e) + c3 chi3(e) = s for e.
   real_t solve_implicit(real_t s, real_t c1, real_t c2, real_t c3);
+  void step_implicit(const Vec5& eta, const Vec5& a, real_t h);
+  Vec5 model_acceleration(const Vec5& eta, const Vec5& tau, real_t h) const;
   bool uses_drift() const { return settings_.kind != ObserverKind::kFtesHomogeneous; }
 
   ObserverSettings settings_{};

@@ -8,6 +8,12 @@
 
 namespace auv {
 
+// How update() integrates the observer over one navigation interval (docs/observer.md).
+enum class ObserverDiscretisation : std::uint8_t {
+  kImplicitInjection = 0,  // backward Euler in the output injection (the firmware's choice)
+  kExplicitEuler = 1,      // forward Euler, kept only to show in tests/docs why it is not used
+};
+
 struct ObserverSettings {
   ObserverKind kind = ObserverKind::kFftes;
   // Finite-time kinds (Table 2): alpha1 in (2/3, 1), beta_k > 0, beta3 < 2 alpha1 beta1 beta2.
@@ -21,6 +27,7 @@ struct ObserverSettings {
   // re-initialised from the next measurement instead of integrating across the gap.
   real_t nav_period = R(0.02);
   real_t max_gap_periods = R(5);
+  ObserverDiscretisation discretisation = ObserverDiscretisation::kImplicitInjection;
 };
 
 // Result of the configuration check: one value per check, so the caller can say which failed.
