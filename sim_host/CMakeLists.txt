@@ -19,3 +19,24 @@ target_link_libraries(auv_sil PRIVATE auv_sim CLI11::CLI11)
 target_compile_options(auv_sil PRIVATE -Wall -Wextra -Werror)
 # `auv_sil compare` finds scripts/plot_results.py in the source tree by default.
 target_compile_definitions(auv_sil PRIVATE AUV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# End-to-end checks of the command line (issue 5): bad scheme names are rejected with the
+# field and the known names; a small Monte Carlo campaign runs in parallel processes and merges.
+if(AUV_BUILD_HOST)
+  set(AUV_SCENARIOS ${CMAKE_CURRENT_SOURCE_DIR}/scenarios)
+  add_test(NAME cli:run_unknown_scheme
+    COMMAND auv_sil run -s ${AUV_SCENARIOS}/paper.toml --scheme fancy_mpc -o ${CMAKE_BINARY_DIR}/cli_out)
+  set_tests_properties(cli:run_unknown_scheme PROPERTIES
+    PASS_REGULAR_EXPRESSION "field 'scenario.scheme': unknown scheme \"fancy_mpc\"; expected one of: backstepping, hierarchical_dlmpc, conventional_dlmpc, astasmc")
+  add_test(NAME cli:compare_unknown_scheme
+    COMMAND auv_sil compare -s ${AUV_SCENARIOS}/paper.toml --schemes fancy_mpc --no-plots)
+  set_tests_properties(cli:compare_unknown_scheme PROPERTIES
+    PASS_REGULAR_EXPRESSION "--schemes: unknown scheme \"fancy_mpc\"")
+  add_test(NAME cli:montecarlo
+    COMMAND auv_sil montecarlo -s ${AUV_SCENARIOS}/harder_sea.toml --seeds 3 -j 2 --duration 20
+            --only c,backstepping --folder ${CMAKE_BINARY_DIR}/cli_mc -q)
+  set_tests_properties(cli:montecarlo PROPERTIES FIXTURES_SETUP cli_mc)
+  add_test(NAME cli:merge COMMAND auv_sil merge ${CMAKE_BINARY_DIR}/cli_mc)
+  set_tests_properties(cli:merge PROPERTIES FIXTURES_REQUIRED cli_mc
+    PASS_REGULAR_EXPRESSION "Monte Carlo over 3 seeds")
+endif()

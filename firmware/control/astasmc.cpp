@@ -26,16 +26,17 @@ bool positive(real_t x) {
 
 AstasmcGains astasmc_gains_default() {
   AstasmcGains g;
-  // Why each value: docs/baselines.md (sweep over lambda and the adaptation rate).
-  g.lambda << R(0.5), R(0.5), R(0.5), R(1), R(1);
-  g.mu << R(0.05), R(0.05), R(0.05), R(0.02), R(0.02);
+  // Why each value: docs/baselines.md (three-pass sweep, scored on the two Table 3 metrics
+  // in the paper scenario and the harder sea; angles get 2x lambda, 0.4x mu, 0.5x alpha_max).
+  g.lambda << R(3), R(3), R(3), R(6), R(6);
+  g.mu << R(0.02), R(0.02), R(0.02), R(0.008), R(0.008);
   g.alpha_init << R(0.5), R(0.5), R(0.5), R(0.2), R(0.2);
   g.alpha_min << R(0.05), R(0.05), R(0.05), R(0.02), R(0.02);
   g.alpha_max << R(2), R(2), R(2), R(1), R(1);
   g.v_max << R(0.5), R(0.5), R(0.5), R(0.2), R(0.2);
-  g.omega1 = R(1);
+  g.omega1 = R(2);
   g.gamma1 = R(2);
-  g.epsilon = R(1);
+  g.epsilon = R(0.125);
   g.leader_gain = R(1);
   return g;
 }

@@ -72,7 +72,8 @@ SchemeRow row_from_summary(const std::string& scheme, const Summary& s) {
   v[kConvergenceTime] = s.convergence_time < 0 ? kNever : s.convergence_time;
   v[kTrackedMeanError] = s.tracked_mean_error < 0 ? std::nan("") : s.tracked_mean_error;
   v[kRmsPositionError] = s.rms_position_error;
-  v[kSteadyMaxError] = s.steady_max_error;
+  // No steady window in a run shorter than steady_from: the metric does not exist.
+  v[kSteadyMaxError] = s.duration < s.thresholds.steady_from ? std::nan("") : s.steady_max_error;
   v[kPeakForce] = s.max_abs_tau.head<3>().maxCoeff();
   v[kPeakMoment] = s.max_abs_tau.tail<2>().maxCoeff();
   v[kControlEnergy] = s.control_energy;
@@ -119,6 +120,8 @@ std::string table_markdown(const std::vector<SchemeRow>& rows, const std::string
   const bool mc = std::any_of(rows.begin(), rows.end(), [](auto& r) { return !r.worst.empty(); });
   o << "## " << title << "\n\n";
   if (mc) o << "Each cell: median / worst over the seeds (worst = largest).\n\n";
+  o << "The two \"paper\" columns are Table 3 of Yan et al. (2024) for the paper's own scenario, "
+       "shown for reference; every other column is ours, measured on this scenario.\n\n";
   o << "| scheme | paper conv. time | paper AUV3 err |";
   for (std::size_t c = 0; c < kMetricCount; ++c) o << " " << kInfo[c].header << " |";
   o << " status |\n|---|---|---|";

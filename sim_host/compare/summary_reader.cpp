@@ -164,6 +164,7 @@ SchemeRow read_summary_row(const std::string& path) {
     return unavailable_row(scheme.text, why != obj.end() ? why->second.text : "not available");
   }
   Summary s;
+  s.duration = number("duration_s");
   const Value& ct = get("convergence_time_s");
   s.convergence_time = ct.kind == Value::kNull ? -1 : number("convergence_time_s");
   const Value& te = get("tracked_mean_error_m");

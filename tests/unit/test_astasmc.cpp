@@ -132,8 +132,8 @@ TEST_CASE("Consensus error: leader and neighbour terms as in the definition") {
   nb.eta = ref.eta + d2 + delta;
   nb.eta_dot = ref.eta_dot;
   const bool valid[1] = {true};
-  AstasmcInput in = leader_only(ref.eta + d1, kinematics_J_inv(Vec5(ref.eta + d1)) * ref.eta_dot,
-                                ref, d1, &ns);
+  AstasmcInput in =
+      leader_only(ref.eta + d1, kinematics_J_inv(Vec5(ref.eta + d1)) * ref.eta_dot, ref, d1, &ns);
   in.neighbour = &nb;
   in.neighbour_valid = valid;
   AstasmcOutput out;
@@ -232,7 +232,8 @@ TEST_CASE("Nominal single vehicle: sigma reaches its sliding band and the slot i
     REQUIRE(law.step(leader_only(eta, nu, ref, Vec5::Zero(), &none), &out) == Status::kOk);
     if (t >= R(60)) {
       for (int a = 0; a < 5; ++a) {
-        max_sigma_late[a] = std::fmax(max_sigma_late[a], std::fabs(static_cast<double>(out.sigma[a])));
+        max_sigma_late[a] =
+            std::fmax(max_sigma_late[a], std::fabs(static_cast<double>(out.sigma[a])));
       }
       max_error_late =
           std::fmax(max_error_late, static_cast<double>(pose_error(eta, ref.eta).head<3>().norm()));
@@ -252,7 +253,8 @@ TEST_CASE("Nominal single vehicle: sigma reaches its sliding band and the slot i
     INFO("axis " << a << " max |sigma| after 60 s " << max_sigma_late[a] << " bound " << bound);
     REQUIRE(max_sigma_late[a] <= bound);
   }
-  // On the surface e' = -Lambda e: |e| <= |sigma| / lambda. Position: sqrt(3) of the per-axis bound.
+  // On the surface e' = -Lambda e: |e| <= |sigma| / lambda. Position: sqrt(3) of the per-axis
+  // bound.
   const double h = static_cast<double>(kH);
   const double e_bound =
       std::sqrt(3.0) *

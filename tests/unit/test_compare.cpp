@@ -1,0 +1,288 @@
+// SIL regression of the comparison (issue 5): each available scheme in the paper scenario,
+// the results folder and its table, determinism, the harder sea, bad scheme names, and the
+// Monte Carlo merge.
+#include <unistd.h>
+
+#include <algorithm>
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "sim_host/compare/compare.hpp"
+#include "sim_host/compare/summary_reader.hpp"
+#include "sim_host/metrics/metrics.hpp"
+#include "sim_host/runner/sil_runner.hpp"
+
+using namespace auv;
+using namespace auv::sim;
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kPaper = std::string(AUV_SOURCE_DIR) + "/sim_host/scenarios/paper.toml";
+const std::string kHarder = std::string(AUV_SOURCE_DIR) + "/sim_host/scenarios/harder_sea.toml";
+
+fs::path scratch(const std::string& name) {
+  const fs::path p =
+      fs::temp_directory_path() / ("auv_test_compare_" + std::to_string(getpid()) + "_" + name);
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+CompareOptions quiet_compare(const std::string& scenario, const fs::path& folder) {
+  CompareOptions o;
+  o.scenario_path = scenario;
+  o.folder = folder.string();
+  o.plots = false;
+  o.quiet = true;
+  return o;
+}
+
+std::vector<std::string> csv_fields(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  std::string f;
+  while (std::getline(ss, f, ',')) out.push_back(f);
+  if (!line.empty() && line.back() == ',') out.push_back("");
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("Every available scheme converges in the paper scenario and breaks no force limit") {
+  const Scenario base = load_scenario(kPaper);
+  std::vector<std::string> schemes = paper_schemes();
+  schemes.push_back("backstepping");
+  int ran = 0;
+  for (const std::string& name : schemes) {
+    const std::string why = scheme_unavailable_reason(base, name);
+    if (!why.empty()) {
+      WARN(name << ": not available in this build: " << why);
+      continue;
+    }
+    Scenario s = base;
+    s.scheme = name;
+    const Summary sum = summarize(run_sil(s));
+    INFO(format_summary(sum, name));
+    // Converged = inside the 0.2 m / 0.05 rad band from some time on, to the end of the run.
+    REQUIRE(sum.convergence_time >= 0);
+    // Table 3's claim for the slowest scheme is 300 s; the run is 300 s long, so converging
+    // at all means within the paper's envelope. The mean AUV 3 error after 130 s must then be
+    // inside the band too (unless convergence came after 130 s).
+    if (sum.convergence_time <= 130) REQUIRE(sum.tracked_mean_error <= 0.2);
+    REQUIRE(sum.force_violations == 0);
+    REQUIRE(sum.controller_faults == 0);
+    REQUIRE(sum.state_violations == 0);
+    ++ran;
+  }
+  // Scheme (c) and the backstepping fallback exist in every build from this branch on.
+  REQUIRE(scheme_unavailable_reason(base, "astasmc").empty());
+  REQUIRE(ran >= 2);
+}
+
+TEST_CASE("compare writes the folder; unavailable schemes are reported, never given numbers") {
+  const fs::path dir = scratch("folder");
+  CompareOptions o = quiet_compare(kPaper, dir);
+  o.duration = 10;
+  o.schemes = paper_schemes();
+  std::ostringstream out, err;
+  REQUIRE(run_compare(o, out, err) == 0);
+  const std::string md = slurp(dir / "table.md");
+  const Scenario base = load_scenario(kPaper);
+  for (const std::string& name : paper_schemes()) {
+    const bool available = scheme_unavailable_reason(base, name).empty();
+    REQUIRE(fs::exists(dir / name / "summary.json"));
+    REQUIRE(fs::exists(dir / name / "run.csv") == available);
+    const SchemeRow row = read_summary_row((dir / name / "summary.json").string());
+    REQUIRE(row.available == available);
+    if (!available) {
+      REQUIRE(md.find("| " + paper_label(name) + " " + name) != std::string::npos);
+      REQUIRE(md.find("not available in this build") != std::string::npos);
+      for (double v : row.values) REQUIRE(std::isnan(v));
+    }
+  }
+  REQUIRE(fs::exists(dir / "table.csv"));
+  REQUIRE(fs::exists(dir / "scenario.toml"));
+}
+
+TEST_CASE("Same seed => identical table bytes; another seed changes the harder sea") {
+  const fs::path a = scratch("det_a"), b = scratch("det_b"), c = scratch("det_c");
+  auto run = [](const fs::path& dir, long long seed) {
+    CompareOptions o = quiet_compare(kHarder, dir);
+    o.duration = 40;
+    o.seed = seed;
+    o.schemes = {"astasmc", "backstepping"};
+    std::ostringstream out, err;
+    REQUIRE(run_compare(o, out, err) == 0);
+  };
+  run(a, 7);
+  run(b, 7);
+  run(c, 8);
+  for (const char* f : {"table.md", "table.csv", "astasmc/summary.json", "astasmc/run.csv",
+                        "backstepping/summary.json"}) {
+    INFO(f);
+    REQUIRE(slurp(a / f) == slurp(b / f));
+  }
+  // The harder sea draws plant parameters and navigation noise from the seed.
+  REQUIRE(slurp(a / "astasmc/run.csv") != slurp(c / "astasmc/run.csv"));
+}
+
+TEST_CASE("The harder sea runs for every available scheme and the table has every column") {
+  const fs::path dir = scratch("harder");
+  CompareOptions o = quiet_compare(kHarder, dir);
+  o.schemes = paper_schemes();
+  o.schemes.push_back("backstepping");
+  std::ostringstream out, err;
+  REQUIRE(run_compare(o, out, err) == 0);
+  std::ifstream csv(dir / "table.csv");
+  std::string header, line;
+  std::getline(csv, header);
+  const std::vector<std::string> cols = csv_fields(header);
+  for (std::size_t c = 0; c < kMetricCount; ++c) {
+    REQUIRE(std::find(cols.begin(), cols.end(), metric_info(c).key) != cols.end());
+  }
+  std::size_t rows = 0;
+  while (std::getline(csv, line)) {
+    const std::vector<std::string> f = csv_fields(line);
+    REQUIRE(f.size() == cols.size());
+    ++rows;
+    if (f[2] != "1") continue;  // not available: no values, checked above
+    for (std::size_t c = 0; c < kMetricCount; ++c) {
+      INFO(f[0] << " " << metric_info(c).key);
+      REQUIRE(!f[6 + c].empty());
+    }
+  }
+  REQUIRE(rows == o.schemes.size());
+  // The thrust limit of the harder sea (250 N) is reached in the transient and never exceeded.
+  const SchemeRow r = read_summary_row((dir / "astasmc" / "summary.json").string());
+  REQUIRE(r.values[kPeakForce] == Approx(250.0));
+  REQUIRE(r.values[kForceViolations] == 0);
+  const std::string terminal = out.str();
+  REQUIRE(terminal.empty());  // quiet
+}
+
+TEST_CASE("A scenario or a --schemes list naming an unknown scheme is rejected clearly") {
+  const fs::path dir = scratch("unknown");
+  std::string text = slurp(kPaper);
+  const std::string from = "scheme = \"backstepping\"";
+  REQUIRE(text.find(from) != std::string::npos);
+  text.replace(text.find(from), from.size(), "scheme = \"fancy_mpc\"");
+  const fs::path bad = dir / "bad.toml";
+  std::ofstream(bad) << text;
+  CompareOptions o = quiet_compare(bad.string(), dir / "out");
+  std::ostringstream out, err;
+  REQUIRE(run_compare(o, out, err) == 2);
+  const std::string msg = err.str();
+  INFO(msg);
+  REQUIRE(msg.find(bad.string()) != std::string::npos);
+  REQUIRE(msg.find("field 'scenario.scheme'") != std::string::npos);
+  REQUIRE(msg.find("unknown scheme \"fancy_mpc\"") != std::string::npos);
+  REQUIRE(msg.find("astasmc") != std::string::npos);
+  REQUIRE(!fs::exists(dir / "out" / "table.md"));
+
+  REQUIRE_THROWS_WITH(parse_scheme_list("a,fancy_mpc"),
+                      Catch::Contains("--schemes: unknown scheme \"fancy_mpc\""));
+  REQUIRE(parse_scheme_list("a, b,c,backstepping,c") ==
+          std::vector<std::string>{"hierarchical_dlmpc", "conventional_dlmpc", "astasmc",
+                                   "backstepping"});
+}
+
+TEST_CASE("summary.json reads back into the same table row") {
+  Scenario s = load_scenario(kPaper);
+  s.scheme = "astasmc";
+  s.duration = 20;
+  const Summary sum = summarize(run_sil(s));
+  const fs::path dir = scratch("roundtrip");
+  std::ofstream(dir / "summary.json") << summary_json(sum, s.name, s.scheme);
+  const SchemeRow back = read_summary_row((dir / "summary.json").string());
+  const SchemeRow direct = row_from_summary("astasmc", sum);
+  for (std::size_t c = 0; c < kMetricCount; ++c) {
+    INFO(metric_info(c).key);
+    if (std::isinf(direct.values[c]) || std::isnan(direct.values[c])) {
+      REQUIRE(std::isinf(back.values[c]) == std::isinf(direct.values[c]));
+    } else {
+      // summary_json prints 9 significant digits.
+      REQUIRE(back.values[c] == Approx(direct.values[c]).epsilon(1e-8));
+    }
+  }
+}
+
+TEST_CASE("Monte Carlo: command list, and the merge gives the median and worst of 3 seeds") {
+  const fs::path dir = scratch("mc");
+  MonteCarloOptions mc;
+  mc.base.scenario_path = kHarder;
+  mc.base.folder = dir.string();
+  mc.base.schemes = {"astasmc", "backstepping"};
+  mc.base.duration = 30;
+  mc.seeds = 3;
+  mc.first_seed = 11;
+  mc.self = "/opt/auv/bin/auv_sil";
+  mc.emit_commands = true;
+  std::ostringstream cmds, err;
+  REQUIRE(run_montecarlo(mc, cmds, err) == 0);
+  std::vector<std::string> lines;
+  {
+    std::stringstream ss(cmds.str());
+    std::string l;
+    while (std::getline(ss, l)) lines.push_back(l);
+  }
+  REQUIRE(lines.size() == 3);
+  for (int k = 0; k < 3; ++k) {
+    const std::string seed = std::to_string(11 + k);
+    REQUIRE(lines[k].rfind("/opt/auv/bin/auv_sil compare --scenario ", 0) == 0);
+    REQUIRE(lines[k].find("--seed " + seed + " ") != std::string::npos);
+    REQUIRE(lines[k].find("seed_00" + seed) != std::string::npos);
+    REQUIRE(lines[k].find("--only astasmc,backstepping") != std::string::npos);
+  }
+
+  // Run the three jobs in-process (what each emitted command does), then merge.
+  for (int k = 0; k < 3; ++k) {
+    CompareOptions o = quiet_compare(kHarder, dir / ("seed_00" + std::to_string(11 + k)));
+    o.seed = 11 + k;
+    o.duration = 30;
+    o.schemes = mc.base.schemes;
+    std::ostringstream out, e;
+    REQUIRE(run_compare(o, out, e) == 0);
+  }
+  std::size_t seeds = 0;
+  const std::vector<SchemeRow> rows = merge_directory(dir.string(), &seeds);
+  REQUIRE(seeds == 3);
+  REQUIRE(rows.size() == 2);
+  REQUIRE(rows[0].scheme == "astasmc");  // paper schemes first
+  for (const SchemeRow& m : rows) {
+    REQUIRE(m.samples == 3);
+    std::vector<SchemeRow> per;
+    for (int k = 0; k < 3; ++k) {
+      per.push_back(read_summary_row(
+          (dir / ("seed_00" + std::to_string(11 + k)) / m.scheme / "summary.json").string()));
+    }
+    for (std::size_t c = 0; c < kMetricCount; ++c) {
+      std::vector<double> v = {per[0].values[c], per[1].values[c], per[2].values[c]};
+      std::sort(v.begin(), v.end());
+      INFO(m.scheme << " " << metric_info(c).key);
+      if (std::isnan(v[0])) continue;
+      REQUIRE((m.values[c] == v[1] || (std::isinf(v[1]) && std::isinf(m.values[c]))));
+      REQUIRE((m.worst[c] == v[2] || (std::isinf(v[2]) && std::isinf(m.worst[c]))));
+    }
+  }
+  std::ostringstream out, e;
+  REQUIRE(run_merge(dir.string(), true, out, e) == 0);
+  const std::string md = slurp(dir / "mc_table.md");
+  REQUIRE(md.find("median / worst") != std::string::npos);
+  REQUIRE(md.find("(3 seeds)") != std::string::npos);
+  // An empty folder has nothing to merge: a clear error, not an empty table.
+  const fs::path empty = scratch("mc_empty");
+  std::ostringstream o2, e2;
+  REQUIRE(run_merge(empty.string(), true, o2, e2) == 4);
+  REQUIRE(e2.str().find("no seed_*/<scheme>/summary.json") != std::string::npos);
+}
