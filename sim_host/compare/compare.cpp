@@ -221,6 +221,7 @@ int run_compare(const CompareOptions& o, std::ostream& out, std::ostream& err) {
     } else {
       const std::string cmd = shell_quote(o.python) + " " + shell_quote(o.plot_script) + " " +
                               shell_quote(dir.string()) + (o.quiet ? " --quiet" : "");
+      out.flush();  // the script writes to the same terminal: keep the order
       const int rc = std::system(cmd.c_str());
       if (rc != 0) {
         reason = "the plot script failed (exit status " +

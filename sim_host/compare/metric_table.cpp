@@ -55,6 +55,13 @@ std::string row_name(const SchemeRow& r) {
   return l.empty() ? r.scheme : l + " " + r.scheme;
 }
 
+// A '|' inside a Markdown table cell must be escaped.
+std::string md_escape(const std::string& s) {
+  std::string out;
+  for (char c : s) out += c == '|' ? std::string("\\|") : std::string(1, c);
+  return out;
+}
+
 std::string pad(const std::string& s, std::size_t w) {
   return s.size() >= w ? s : s + std::string(w - s.size(), ' ');
 }
@@ -123,7 +130,7 @@ std::string table_markdown(const std::vector<SchemeRow>& rows, const std::string
   o << "The two \"paper\" columns are Table 3 of Yan et al. (2024) for the paper's own scenario, "
        "shown for reference; every other column is ours, measured on this scenario.\n\n";
   o << "| scheme | paper conv. time | paper AUV3 err |";
-  for (std::size_t c = 0; c < kMetricCount; ++c) o << " " << kInfo[c].header << " |";
+  for (std::size_t c = 0; c < kMetricCount; ++c) o << " " << md_escape(kInfo[c].header) << " |";
   o << " status |\n|---|---|---|";
   for (std::size_t c = 0; c < kMetricCount; ++c) o << "---|";
   o << "---|\n";
@@ -139,7 +146,7 @@ std::string table_markdown(const std::vector<SchemeRow>& rows, const std::string
   }
   o << "\nDefinitions (ours; the paper gives none):\n\n";
   for (std::size_t c = 0; c < kMetricCount; ++c) {
-    o << "- " << kInfo[c].header << ": " << kInfo[c].definition << "\n";
+    o << "- " << kInfo[c].header << ": " << kInfo[c].definition << "\n";  // list: no escape
   }
   return o.str();
 }
@@ -181,7 +188,7 @@ std::string table_terminal(const std::vector<SchemeRow>& rows, const std::string
   const bool mc = std::any_of(rows.begin(), rows.end(), [](auto& r) { return !r.worst.empty(); });
   o << title << "\n";
   if (mc) o << "(ours: median / worst over seeds)\n";
-  const std::size_t w0 = 24, w = mc ? 20 : 13;
+  const std::size_t w0 = 24, w = mc ? 24 : 13;
   o << pad("scheme", w0) << pad("paper conv.", 13) << pad("ours conv.", w) << pad("paper AUV3", 12)
     << pad("ours AUV3", w) << "\n";
   for (const SchemeRow& r : rows) {
