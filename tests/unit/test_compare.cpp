@@ -288,3 +288,21 @@ TEST_CASE("Monte Carlo: command list, and the merge gives the median and worst o
   REQUIRE(run_merge(empty.string(), true, o2, e2) == 4);
   REQUIRE(e2.str().find("no seed_*/<scheme>/summary.json") != std::string::npos);
 }
+
+TEST_CASE("Without Python/matplotlib the compare still finishes, prints the table, says so") {
+  const fs::path dir = scratch("noplot");
+  CompareOptions o = quiet_compare(kPaper, dir);
+  o.quiet = false;
+  o.plots = true;
+  o.duration = 5;
+  o.plot_script = std::string(AUV_SOURCE_DIR) + "/scripts/plot_results.py";
+  o.python = "/nonexistent/python3";
+  std::ostringstream out, err;
+  REQUIRE(run_compare(o, out, err) == 0);
+  const std::string text = out.str();
+  REQUIRE(text.find("paper's Table 3 beside ours") != std::string::npos);
+  REQUIRE(text.find("(c) astasmc") != std::string::npos);
+  REQUIRE(text.find("figures: not produced: /nonexistent/python3 not found") != std::string::npos);
+  REQUIRE(fs::exists(dir / "table.md"));
+  REQUIRE_FALSE(fs::exists(dir / "figures"));
+}
