@@ -55,6 +55,13 @@ std::string row_name(const SchemeRow& r) {
   return l.empty() ? r.scheme : l + " " + r.scheme;
 }
 
+// A '|' inside a Markdown table cell must be escaped.
+std::string md_escape(const std::string& s) {
+  std::string out;
+  for (char c : s) out += c == '|' ? std::string("\\|") : std::string(1, c);
+  return out;
+}
+
 std::string pad(const std::string& s, std::size_t w) {
   return s.size() >= w ? s : s + std::string(w - s.size(), ' ');
 }
@@ -72,7 +79,8 @@ SchemeRow row_from_summary(const std::string& scheme, const Summary& s) {
   v[kConvergenceTime] = s.convergence_time < 0 ? kNever : s.convergence_time;
   v[kTrackedMeanError] = s.tracked_mean_error < 0 ? std::nan("") : s.tracked_mean_error;
   v[kRmsPositionError] = s.rms_position_error;
-  v[kSteadyMaxError] = s.steady_max_error;
+  // No steady window in a run shorter than steady_from: the metric does not exist.
+  v[kSteadyMaxError] = s.duration < s.thresholds.steady_from ? std::nan("") : s.steady_max_error;
   v[kPeakForce] = s.max_abs_tau.head<3>().maxCoeff();
   v[kPeakMoment] = s.max_abs_tau.tail<2>().maxCoeff();
   v[kControlEnergy] = s.control_energy;
@@ -119,8 +127,10 @@ std::string table_markdown(const std::vector<SchemeRow>& rows, const std::string
   const bool mc = std::any_of(rows.begin(), rows.end(), [](auto& r) { return !r.worst.empty(); });
   o << "## " << title << "\n\n";
   if (mc) o << "Each cell: median / worst over the seeds (worst = largest).\n\n";
+  o << "The two \"paper\" columns are Table 3 of Yan et al. (2024) for the paper's own scenario, "
+       "shown for reference; every other column is ours, measured on this scenario.\n\n";
   o << "| scheme | paper conv. time | paper AUV3 err |";
-  for (std::size_t c = 0; c < kMetricCount; ++c) o << " " << kInfo[c].header << " |";
+  for (std::size_t c = 0; c < kMetricCount; ++c) o << " " << md_escape(kInfo[c].header) << " |";
   o << " status |\n|---|---|---|";
   for (std::size_t c = 0; c < kMetricCount; ++c) o << "---|";
   o << "---|\n";
@@ -136,7 +146,7 @@ std::string table_markdown(const std::vector<SchemeRow>& rows, const std::string
   }
   o << "\nDefinitions (ours; the paper gives none):\n\n";
   for (std::size_t c = 0; c < kMetricCount; ++c) {
-    o << "- " << kInfo[c].header << ": " << kInfo[c].definition << "\n";
+    o << "- " << kInfo[c].header << ": " << kInfo[c].definition << "\n";  // list: no escape
   }
   return o.str();
 }
@@ -178,7 +188,7 @@ std::string table_terminal(const std::vector<SchemeRow>& rows, const std::string
   const bool mc = std::any_of(rows.begin(), rows.end(), [](auto& r) { return !r.worst.empty(); });
   o << title << "\n";
   if (mc) o << "(ours: median / worst over seeds)\n";
-  const std::size_t w0 = 24, w = mc ? 20 : 13;
+  const std::size_t w0 = 24, w = mc ? 24 : 13;
   o << pad("scheme", w0) << pad("paper conv.", 13) << pad("ours conv.", w) << pad("paper AUV3", 12)
     << pad("ours AUV3", w) << "\n";
   for (const SchemeRow& r : rows) {
