@@ -4,6 +4,7 @@
 #include <cstdint>
 
 #include "firmware/control/backstepping.hpp"
+#include "firmware/control/mpc/solver_settings.hpp"
 #include "firmware/control/scheme.hpp"
 #include "firmware/core/config.hpp"
 #include "firmware/formation/formation.hpp"
@@ -39,6 +40,15 @@ struct ObserverGains {
   real_t beta3;
 };
 
+// Solver settings of the DLMPC layers (docs/solver.md, scenario table [mpc]).
+struct MpcSettings {
+  SolverSettings position{};  // position layer (10)-(11)
+  SolverSettings velocity{};  // velocity layer (17)-(18)
+  // false (default): input term |u - u_ff|^2_R, u_ff the feed-forward holding the reference;
+  // true: the paper's literal |u|^2_R (steady offset, see docs/solver.md).
+  bool literal_input_cost = false;
+};
+
 struct ControllerConfig {
   std::uint8_t vehicle_index = 0;  // 0-based
   Scheme scheme = Scheme::kBackstepping;
@@ -53,6 +63,7 @@ struct ControllerConfig {
   time_us control_period = 100000;  // h = 0.1 s
   time_us nav_period = 20000;       // navigation samples at 50 Hz
   std::uint8_t horizon = static_cast<std::uint8_t>(kDefaultHorizon);
+  MpcSettings mpc{};
 };
 
 // Checks ranges that every scheme relies on (positive gains and limits, horizon, periods).

@@ -9,6 +9,10 @@ namespace auv {
 Status FormationController::configure(const ControllerConfig& config) {
   const Status s = validate(config);
   if (s != Status::kOk) return s;
+  // The DLMPC's memory is sized at compile time for the default horizon.
+  if (config.scheme == Scheme::kHierarchicalDlmpc && config.horizon != kDefaultHorizon) {
+    return Status::kCapacity;
+  }
   config_ = config;
   model_ = nominal_model(config.nominal);
   configured_ = true;
@@ -21,6 +25,7 @@ void FormationController::reset() {
   nav_ = NavSolution{};
   applied_tau_ = Vec5::Zero();
   for (std::size_t k = 0; k < kMaxNeighbours; ++k) have_neighbour_plan_[k] = false;
+  dlmpc_.reset();
 }
 
 Status FormationController::on_nav(const NavSolution& nav) {
@@ -53,7 +58,8 @@ Status FormationController::step(time_us t, ControlOutput* out) {
   switch (config_.scheme) {
     case Scheme::kBackstepping:
       return step_backstepping(t, out);
-    case Scheme::kHierarchicalDlmpc:  // issue 4
+    case Scheme::kHierarchicalDlmpc:
+      return step_hierarchical_dlmpc(t, out);
     case Scheme::kConventionalDlmpc:  // issue 5
     case Scheme::kAstasmc:            // issue 5
       return Status::kNotReady;
@@ -97,6 +103,60 @@ Status FormationController::step_backstepping(time_us t, ControlOutput* out) {
   out->command.stamp = t;
   out->command.tau = vf.tau;
   rollout_kinematics(t, vv.nu, &out->plan);
+  return Status::kOk;
+}
+
+// Algorithm 1: position layer, its velocity plan to the velocity layer, first force out, the
+// predicted pose trajectory to the neighbours. A numerical failure of either layer falls back
+// to the bounded backstepping laws for this step.
+Status FormationController::step_hierarchical_dlmpc(time_us t, ControlOutput* out) {
+  Dlmpc::Input in;
+  in.t = t;
+  in.eta = nav_.eta;
+  in.nu = nav_.nu;
+  in.tau_d_hat = disturbance_estimate();
+  in.neighbour_plan = &neighbour_plan_;
+  in.have_neighbour_plan = &have_neighbour_plan_;
+  Dlmpc::Output r;
+  const Status s = dlmpc_.step(config_, model_, in, &r);
+  if (s != Status::kOk) {
+    const Status fb = step_backstepping(t, out);
+    out->diag.scheme = Scheme::kHierarchicalDlmpc;
+    out->diag.mpc_fallback = true;
+    out->diag.mpc_position = r.position;
+    out->diag.mpc_velocity = r.velocity;
+    out->diag.solver_status = static_cast<std::uint8_t>(SolverStatus::kNumericalFailure);
+    return fb;
+  }
+  StepDiagnostics& d = out->diag;
+  d = StepDiagnostics{};
+  d.scheme = Scheme::kHierarchicalDlmpc;
+  d.eta_error = r.eta_error;
+  d.nu_desired = r.nu_d;
+  d.tau_disturbance = in.tau_d_hat;
+  d.v_p = r.v_p;
+  d.v_v = r.v_v;
+  d.v_p_rate_cmd = r.v_p_rate_cmd;
+  d.v_p_rate_bound = r.v_p_rate_bound;
+  d.v_v_rate_cmd = r.v_v_rate_cmd;
+  d.v_v_rate_bound = r.v_v_rate_bound;
+  d.nu_scale = r.nu_scale;
+  d.tau_scale = r.tau_scale;
+  d.iterations = static_cast<std::uint16_t>(r.position.qp_iterations + r.velocity.qp_iterations);
+  d.solver_status = static_cast<std::uint8_t>(static_cast<unsigned>(r.position.status) |
+                                              (static_cast<unsigned>(r.velocity.status) << 4));
+  d.mpc_position = r.position;
+  d.mpc_velocity = r.velocity;
+  d.status = Status::kOk;
+
+  out->command.stamp = t;
+  out->command.tau = r.tau;
+  TrajectoryBroadcast& plan = out->plan;
+  plan.vehicle_index = config_.vehicle_index;
+  plan.stamp = t;
+  plan.period = config_.control_period;
+  plan.length = static_cast<std::uint8_t>(kDefaultHorizon + 1);
+  for (std::size_t k = 0; k <= kDefaultHorizon; ++k) plan.eta[k] = r.eta_plan[k];
   return Status::kOk;
 }
 

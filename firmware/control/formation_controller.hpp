@@ -9,6 +9,7 @@
 #include <cstdint>
 
 #include "firmware/control/controller_config.hpp"
+#include "firmware/control/mpc/hierarchical_dlmpc.hpp"
 #include "firmware/core/status.hpp"
 #include "firmware/msg/messages.hpp"
 
@@ -31,6 +32,11 @@ struct StepDiagnostics {
   real_t tau_scale = 1;                 // s of the bounded velocity law
   std::uint16_t iterations = 0;         // solver iterations (0 for non-MPC schemes)
   std::uint8_t solver_status = 0;
+  // Hierarchical DLMPC: per-layer solver statistics (iterations = sum of both layers' QP
+  // iterations, solver_status = position status | velocity status << 4, see SolverStatus).
+  SolverStats mpc_position{};
+  SolverStats mpc_velocity{};
+  bool mpc_fallback = false;  // a layer failed numerically: the backstepping laws were applied
 };
 
 struct ControlOutput {
@@ -57,9 +63,13 @@ class FormationController {
   Status step(time_us t, ControlOutput* out);
 
   const ControllerConfig& config() const { return config_; }
+  // The hierarchical DLMPC's problems and solutions of the last step (tests, benchmarks).
+  using Dlmpc = HierarchicalDlmpc<static_cast<int>(kDefaultHorizon)>;
+  const Dlmpc& dlmpc() const { return dlmpc_; }
 
  private:
   Status step_backstepping(time_us t, ControlOutput* out);
+  Status step_hierarchical_dlmpc(time_us t, ControlOutput* out);
   // Body-frame lumped disturbance estimate tau_d_hat for the prediction models and laws
   // (zero until an observer is configured; the observer issue fills this in).
   Vec5 disturbance_estimate() const { return Vec5::Zero(); }
@@ -73,6 +83,7 @@ class FormationController {
   Vec5 applied_tau_ = Vec5::Zero();
   std::array<TrajectoryBroadcast, kMaxNeighbours> neighbour_plan_{};
   std::array<bool, kMaxNeighbours> have_neighbour_plan_{};
+  Dlmpc dlmpc_{};
 };
 
 }  // namespace auv

@@ -84,6 +84,12 @@ ControllerConfig controller_config(const Scenario& s, std::size_t i) {
   c.control_period = micros(s.control_period);
   c.nav_period = micros(s.nav_period);
   c.horizon = static_cast<std::uint8_t>(s.horizon);
+  for (SolverSettings* m : {&c.mpc.position, &c.mpc.velocity}) {
+    m->max_sqp_iterations = static_cast<std::uint16_t>(s.mpc_max_sqp_iterations);
+    m->max_qp_iterations = static_cast<std::uint16_t>(s.mpc_max_qp_iterations);
+    m->state_penalty = static_cast<real_t>(s.mpc_state_penalty);
+  }
+  c.mpc.literal_input_cost = s.mpc_input_cost == "literal";
   return c;
 }
 

@@ -387,6 +387,24 @@ Scenario load_scenario(const std::string& path) {
     }
     t.finish();
   }
+  if (r.has("mpc")) {
+    Reader t = r.sub("mpc");
+    if (t.has("max_sqp_iterations")) {
+      s.mpc_max_sqp_iterations = static_cast<int>(t.integer("max_sqp_iterations", 1, 1000));
+    }
+    if (t.has("max_qp_iterations")) {
+      s.mpc_max_qp_iterations = static_cast<int>(t.integer("max_qp_iterations", 1, 10000));
+    }
+    if (t.has("input_cost")) {
+      s.mpc_input_cost = t.string("input_cost");
+      if (s.mpc_input_cost != "offset_free" && s.mpc_input_cost != "literal") {
+        t.fail("input_cost",
+               "expected \"offset_free\" or \"literal\", got \"" + s.mpc_input_cost + "\"");
+      }
+    }
+    if (t.has("state_penalty")) s.mpc_state_penalty = t.positive("state_penalty");
+    t.finish();
+  }
   {
     const toml::node& n = r.node("vehicles");
     const toml::array* a = n.as_array();

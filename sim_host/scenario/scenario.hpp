@@ -64,6 +64,12 @@ struct Scenario {
   Vec5d q1, qij, q2, r1, r2, kp, kv, lambda1, lambda2;
   double alpha1 = 0.75, beta1 = 0.8, beta2 = 0.7, beta3 = 0.2;
 
+  // Optional [mpc] table: DLMPC solver settings (docs/scenario.md). Defaults = the firmware's.
+  int mpc_max_sqp_iterations = 3;
+  int mpc_max_qp_iterations = 24;
+  std::string mpc_input_cost = "offset_free";  // or "literal" (the paper's |u|^2_R)
+  double mpc_state_penalty = 1e4;
+
   std::vector<VehicleSpec> vehicles;
   std::vector<std::vector<double>> adjacency;  // a_ij: i receives from j
 };

@@ -1,0 +1,587 @@
+// Gauss-Newton SQP for the fixed-size OCP of ocp_types.hpp, heap-free and bounded.
+//
+// Outer loop (capped by settings.max_sqp_iterations): single-shooting rollout of the current
+// inputs through the prediction model, Gauss-Newton QP in the input steps du with the exact
+// linear constraints (input box, Lyapunov halfspace on u_0), backtracking on the exact-penalty
+// merit J + rho max(0, a^T u_0 - b).
+//
+// QP (capped by settings.max_qp_iterations Riccati factorisations in total):
+//   * for a fixed halfspace multiplier lambda, the box-constrained QP is solved by projected
+//     Newton (Bertsekas 1982): the Newton direction on the current face (active inputs held) is
+//     one Riccati recursion over the stages, masked in the active components; a projected arc
+//     search handles face changes; it stops exactly when a full Newton step keeps the face.
+//   * on a fixed face the solution is affine in lambda, and the same factorisation gives its
+//     slope; lambda is updated by that exact Newton step inside a bisection bracket. So the
+//     halfspace is an exact constraint of the QP, not a penalty.
+// Whatever happens, the returned u_0 is finally projected exactly onto box and halfspace
+// (box_halfspace_projection.hpp).
+//
+// Problem concept P (see position_layer.hpp, velocity_layer.hpp):
+//   using Dims = OcpDims<NX, NU, N>;
+//   bool step(int k, const X& x, const U& u, X* x_next, MXX* A, MXU* B) const;  // A, B nullable
+//   real_t state_cost(int k, const X& x, X* grad, X* hess_diag) const;          // k = 1..N
+#pragma once
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <cmath>
+#include <limits>
+#ifdef GN_SQP_TRACE
+#include <cstdio>
+#endif
+
+#include "firmware/control/mpc/box_halfspace_projection.hpp"
+#include "firmware/control/mpc/ocp_types.hpp"
+#include "firmware/control/mpc/solver_settings.hpp"
+
+namespace auv {
+
+template <class Problem>
+class GaussNewtonSqp {
+  using P = Problem;
+
+ public:
+  using D = typename P::Dims;
+  static constexpr int NX = D::NX;
+  static constexpr int NU = D::NU;
+  static constexpr int N = D::N;
+  using X = typename D::X;
+  using U = typename D::U;
+  using MXX = typename D::MXX;
+  using MXU = typename D::MXU;
+  using MUX = typename D::MUX;
+  using MUU = typename D::MUU;
+  using UTraj = typename D::UTraj;
+  using XTraj = typename D::XTraj;
+
+  // Solves from the warm start in sol->u (clipped into the box first; if !sol->valid the
+  // input references u_ref are used). On kNumericalFailure sol->valid is false and sol->u must
+  // not be applied.
+  static SolverStats solve(const P& p, const OcpData<D>& d, const SolverSettings& s,
+                           OcpWorkspace<D>* w, OcpSolution<D>* sol) {
+    SolverStats st;
+    st.status = SolverStatus::kNumericalFailure;
+    if (!data_finite(d)) {
+      sol->valid = false;
+      return st;
+    }
+    for (int k = 0; k < N; ++k) {
+      const U guess = sol->valid ? sol->u[k] : d.u_ref[k];
+      sol->u[k] = clip_box<NU>(all_finite_u(guess) ? guess : U(d.u_ref[k]), d.u_lo, d.u_hi);
+    }
+    real_t cost = 0;
+    if (!rollout(p, d, s, sol->u, &sol->x, &w->A, &w->B, &cost)) {
+      sol->valid = false;
+      return st;
+    }
+    linearise_cost(p, d, s, sol->u, sol->x, w);
+
+    real_t lambda = sol->valid ? sol->lambda : R(0);
+    if (!(lambda >= R(0)) || !std::isfinite(lambda)) lambda = 0;
+    real_t rho = 0;
+    int qp_left = s.max_qp_iterations;
+    bool converged = false;
+    bool relaxed = false;
+    real_t last_step = 0;
+    // Step tolerance relative to the input box (forces ~500 N, velocities ~2 m/s).
+    const real_t step_tol = s.step_tol * std::fmax(R(1), d.u_hi.cwiseAbs().maxCoeff());
+    for (int it = 0; it < s.max_sqp_iterations; ++it) {
+      st.sqp_iterations = static_cast<std::uint16_t>(it + 1);
+      for (int k = 0; k < N; ++k) {
+        w->dlo[k] = d.u_lo - sol->u[k];
+        w->dhi[k] = d.u_hi - sol->u[k];
+        w->du[k].setZero();
+      }
+      bool qp_relaxed = false;
+      bool exact = false;
+      if (!solve_qp(d, s, sol->u[0], &lambda, &qp_left, w, &exact, &qp_relaxed)) break;
+      relaxed = qp_relaxed;
+      real_t step = 0;
+      for (int k = 0; k < N; ++k) step = std::fmax(step, w->du[k].cwiseAbs().maxCoeff());
+      if (exact && step <= step_tol) {
+        converged = true;
+        last_step = step;
+        break;
+      }
+      // Exact-penalty merit: rho > lambda makes the QP step a descent direction.
+      if (R(2) * lambda > rho) rho = R(2) * lambda;
+      const real_t b_eff = effective_b(d);
+      const real_t viol0 = std::fmax(R(0), d.a.dot(sol->u[0]) - b_eff);
+      cost_gradient(d, w);
+      real_t dir = 0;
+      for (int k = 0; k < N; ++k) dir += w->grad[k].dot(w->du[k]);
+      dir -= rho * viol0;
+      const real_t phi0 = cost + rho * viol0;
+      real_t alpha = 1;
+      bool accepted = false;
+      real_t cost_trial = 0;
+      for (int ls = 0; ls <= s.max_line_search; ++ls) {
+        for (int k = 0; k < N; ++k) w->u_trial[k] = sol->u[k] + alpha * w->du[k];
+        if (rollout(p, d, s, w->u_trial, &w->x_trial, &w->A_trial, &w->B_trial, &cost_trial)) {
+          const real_t viol = std::fmax(R(0), d.a.dot(w->u_trial[0]) - b_eff);
+          const real_t phi = cost_trial + rho * viol;
+          if (phi <= phi0 + R(1e-4) * alpha * std::fmin(dir, R(0))) {
+            accepted = true;
+            break;
+          }
+        }
+        alpha *= R(0.5);
+      }
+#ifdef GN_SQP_TRACE
+      std::printf(
+          "sqp %d: cost %.12g dir %g step %g exact %d lam %g accepted %d alpha %g qp_left %d\n", it,
+          cost, dir, step, exact, lambda, accepted, alpha, qp_left);
+#endif
+      if (!accepted) break;  // no decrease along a descent direction: rounding floor reached
+      sol->u = w->u_trial;
+      sol->x = w->x_trial;
+      w->A = w->A_trial;
+      w->B = w->B_trial;
+      cost = cost_trial;
+      linearise_cost(p, d, s, sol->u, sol->x, w);
+      last_step = alpha * step;
+      if (exact && alpha == R(1) && last_step <= step_tol) {
+        converged = true;
+        break;
+      }
+    }
+
+    // KKT residuals of the last iterate (before the safeguard projection below).
+    cost_gradient(d, w);
+    real_t stat = 0;
+    for (int k = 0; k < N; ++k) {
+      for (int i = 0; i < NU; ++i) {
+        real_t g = w->grad[k][i] + (k == 0 ? lambda * d.a[i] : R(0));
+        if (sol->u[k][i] <= d.u_lo[i]) g = std::fmin(g, R(0));
+        if (sol->u[k][i] >= d.u_hi[i]) g = std::fmax(g, R(0));
+        if (k == 0 && relaxed && d.a[i] != R(0)) g = 0;  // component fixed by the relaxation
+        stat = std::fmax(stat, std::fabs(g));
+      }
+    }
+    st.kkt_stationarity = stat;
+
+    // Safeguard: the first input satisfies box and halfspace exactly, whenever we stopped.
+    const BoxHalfspaceProjection<NU> pr =
+        project_box_halfspace<NU>(sol->u[0], d.u_lo, d.u_hi, d.a, d.b);
+    if (!pr.feasible) relaxed = true;
+    if ((pr.u - sol->u[0]).cwiseAbs().maxCoeff() > R(0)) {
+      sol->u[0] = pr.u;
+      if (!rollout(p, d, s, sol->u, &sol->x, nullptr, nullptr, &cost)) {
+        sol->valid = false;
+        return st;
+      }
+    }
+    st.kkt_complementarity = std::fabs(lambda * (d.a.dot(sol->u[0]) - d.b));
+    st.halfspace_violation = std::fmax(R(0), d.a.dot(sol->u[0]) - d.b);
+    st.cost = cost;
+    st.lambda = lambda;
+    st.last_step = last_step;
+    st.qp_iterations = static_cast<std::uint16_t>(s.max_qp_iterations - qp_left);
+    st.status = relaxed ? SolverStatus::kInfeasibleRelaxed
+                        : (converged ? SolverStatus::kConverged : SolverStatus::kIterationCap);
+    sol->lambda = lambda;
+    sol->valid = true;
+    return st;
+  }
+
+  // NLP cost of an input trajectory (used by tests and the IPOPT cross-check).
+  static bool evaluate(const P& p, const OcpData<D>& d, const SolverSettings& s, const UTraj& u,
+                       XTraj* x, real_t* cost) {
+    return rollout(p, d, s, u, x, nullptr, nullptr, cost);
+  }
+
+  // Shifts a solution by one sample (u_k <- u_{k+1}, last held): the receding-horizon warm start.
+  static void shift(OcpSolution<D>* sol) {
+    for (int k = 0; k + 1 < N; ++k) sol->u[k] = sol->u[k + 1];
+  }
+
+ private:
+  // Gradient of the NLP cost at the current iterate (the QP gradient at du = 0, lambda = 0).
+  static void cost_gradient(const OcpData<D>& d, OcpWorkspace<D>* w) {
+    for (int k = 0; k < N; ++k) w->du_trial[k].setZero();
+    gradient(d, *w, R(0), w->du_trial, &w->grad, &w->dx);
+  }
+
+  static bool all_finite_u(const U& u) {
+    for (int i = 0; i < NU; ++i) {
+      if (!std::isfinite(u[i])) return false;
+    }
+    return true;
+  }
+  static bool all_finite_x(const X& x) {
+    for (int i = 0; i < NX; ++i) {
+      if (!std::isfinite(x[i])) return false;
+    }
+    return true;
+  }
+  static bool data_finite(const OcpData<D>& d) {
+    if (!all_finite_x(d.x0) || !all_finite_u(d.r) || !all_finite_u(d.u_lo) ||
+        !all_finite_u(d.u_hi) || !all_finite_u(d.a) || !std::isfinite(d.b)) {
+      return false;
+    }
+    for (int k = 0; k < N; ++k) {
+      if (!all_finite_u(d.u_ref[k])) return false;
+    }
+    for (int i = 0; i < NX; ++i) {
+      if (std::isnan(d.x_lo[i]) || std::isnan(d.x_hi[i])) return false;
+    }
+    for (int i = 0; i < NU; ++i) {
+      if (!(d.u_lo[i] <= d.u_hi[i]) || !(d.r[i] > R(0))) return false;
+    }
+    return true;
+  }
+
+  // b, or the best the box can do when box and halfspace do not intersect.
+  static real_t effective_b(const OcpData<D>& d) {
+    return std::fmax(d.b, box_min_dot<NU>(d.a, d.u_lo, d.u_hi));
+  }
+
+  // Soft state box: value, and its Gauss-Newton gradient / Hessian diagonal added in place.
+  static real_t state_box_penalty(const OcpData<D>& d, const SolverSettings& s, const X& x, X* grad,
+                                  X* hess) {
+    real_t v = 0;
+    for (int i = 0; i < NX; ++i) {
+      real_t e = 0;
+      if (x[i] > d.x_hi[i]) e = x[i] - d.x_hi[i];
+      if (x[i] < d.x_lo[i]) e = x[i] - d.x_lo[i];
+      if (e == R(0)) continue;
+      v += s.state_penalty * e * e;
+      if (grad != nullptr) (*grad)[i] += R(2) * s.state_penalty * e;
+      if (hess != nullptr) (*hess)[i] += R(2) * s.state_penalty;
+    }
+    return v;
+  }
+
+  static bool rollout(const P& p, const OcpData<D>& d, const SolverSettings& s, const UTraj& u,
+                      XTraj* x, std::array<MXX, N>* A, std::array<MXU, N>* B, real_t* cost) {
+    (*x)[0] = d.x0;
+    real_t c = 0;
+    for (int k = 0; k < N; ++k) {
+      if (!p.step(k, (*x)[k], u[k], &(*x)[k + 1], A ? &(*A)[k] : nullptr, B ? &(*B)[k] : nullptr)) {
+        return false;
+      }
+      const U du = u[k] - d.u_ref[k];
+      c += du.dot(d.r.cwiseProduct(du));
+      c += p.state_cost(k + 1, (*x)[k + 1], nullptr, nullptr);
+      c += state_box_penalty(d, s, (*x)[k + 1], nullptr, nullptr);
+    }
+    *cost = c;
+    return std::isfinite(c) && all_finite_x((*x)[N]);
+  }
+
+  static void linearise_cost(const P& p, const OcpData<D>& d, const SolverSettings& s,
+                             const UTraj& u, const XTraj& x, OcpWorkspace<D>* w) {
+    for (int k = 0; k < N; ++k) w->rg[k] = R(2) * d.r.cwiseProduct(u[k] - d.u_ref[k]);
+    w->qd[0].setZero();
+    w->qg[0].setZero();
+    for (int k = 1; k <= N; ++k) {
+      w->qg[k].setZero();
+      w->qd[k].setZero();
+      p.state_cost(k, x[k], &w->qg[k], &w->qd[k]);
+      state_box_penalty(d, s, x[k], &w->qg[k], &w->qd[k]);
+    }
+  }
+
+  // Gradient of the QP objective at du (plus lambda a on u_0), by one adjoint sweep.
+  static void gradient(const OcpData<D>& d, const OcpWorkspace<D>& w, real_t lambda,
+                       const UTraj& du, UTraj* g, XTraj* dx) {
+    (*dx)[0].setZero();
+    for (int k = 0; k < N; ++k) (*dx)[k + 1].noalias() = w.A[k] * (*dx)[k] + w.B[k] * du[k];
+    X mu = w.qd[N].cwiseProduct((*dx)[N]) + w.qg[N];
+    for (int k = N - 1; k >= 0; --k) {
+      (*g)[k] = R(2) * d.r.cwiseProduct(du[k]) + w.rg[k];
+      (*g)[k].noalias() += w.B[k].transpose() * mu;
+      if (k == 0) {
+        (*g)[k] += lambda * d.a;
+      } else {
+        X mu_prev = w.qd[k].cwiseProduct((*dx)[k]) + w.qg[k];
+        mu_prev.noalias() += w.A[k].transpose() * mu;
+        mu = mu_prev;
+      }
+    }
+  }
+
+  static real_t qp_value(const OcpData<D>& d, const OcpWorkspace<D>& w, real_t lambda,
+                         const UTraj& du) {
+    X dx = X::Zero();
+    real_t v = lambda * d.a.dot(du[0]);
+    for (int k = 0; k < N; ++k) {
+      v += du[k].dot(d.r.cwiseProduct(du[k])) + w.rg[k].dot(du[k]);
+      X next;
+      next.noalias() = w.A[k] * dx + w.B[k] * du[k];
+      dx = next;
+      v += R(0.5) * dx.dot(w.qd[k + 1].cwiseProduct(dx)) + w.qg[k + 1].dot(dx);
+    }
+    return v;
+  }
+
+  // Minimiser of the QP on the face where w->fixed components are held at their values in
+  // w->du (Riccati recursion, masked); result in w->du_newton, lambda-slope in w->w_lambda.
+  static bool riccati(const OcpData<D>& d, real_t lambda, OcpWorkspace<D>* w) {
+    MXX P = w->qd[N].asDiagonal();
+    X p = w->qg[N];
+    const U hu = R(2) * d.r;
+    for (int k = N - 1; k >= 0; --k) {
+      const MXX& A = w->A[k];
+      const MXU& B = w->B[k];
+      MUX btp;
+      btp.noalias() = B.transpose() * P;
+      MUU huu = hu.asDiagonal();
+      huu.noalias() += btp * B;
+      MUX hux;
+      hux.noalias() = btp * A;
+      U h = w->rg[k];
+      h.noalias() += B.transpose() * p;
+      if (k == 0) h += lambda * d.a;
+
+      MUU hm = huu;
+      U rhs = -h;
+      MUX rhs_x = -hux;
+      const std::array<bool, NU>& fx = w->fixed[k];
+      for (int i = 0; i < NU; ++i) {
+        if (!fx[i]) continue;
+        const real_t c = w->fix_value[k][i];
+        for (int j = 0; j < NU; ++j) {
+          if (!fx[j]) rhs[j] -= huu(j, i) * c;
+        }
+      }
+      for (int i = 0; i < NU; ++i) {
+        if (!fx[i]) continue;
+        hm.row(i).setZero();
+        hm.col(i).setZero();
+        hm(i, i) = R(1);
+        rhs[i] = w->fix_value[k][i];
+        rhs_x.row(i).setZero();
+      }
+      const Eigen::LLT<MUU> llt(hm);
+      if (llt.info() != Eigen::Success) return false;
+      w->kff[k] = llt.solve(rhs);
+      for (int c = 0; c < NX; ++c) w->K[k].col(c) = llt.solve(rhs_x.col(c));
+      if (k == 0) {
+        U ra = -d.a;
+        for (int i = 0; i < NU; ++i) {
+          if (fx[i]) ra[i] = 0;
+        }
+        w->w_lambda[0] = llt.solve(ra);
+        break;
+      }
+      const MUX& K = w->K[k];
+      const U& kf = w->kff[k];
+      // Value function of the policy u = K x + kff (valid for any K, so also on a face).
+      MXX pa;
+      pa.noalias() = P * A;
+      MXX pn = w->qd[k].asDiagonal();
+      pn.noalias() += A.transpose() * pa;
+      MUX hk;
+      hk.noalias() = huu * K;
+      pn.noalias() += K.transpose() * hk;
+      MXX cross;
+      cross.noalias() = K.transpose() * hux;
+      pn += cross + cross.transpose();
+      U t = h;
+      t.noalias() += huu * kf;
+      X pv = w->qg[k];
+      pv.noalias() += A.transpose() * p;
+      pv.noalias() += K.transpose() * t;
+      pv.noalias() += hux.transpose() * kf;
+      P = R(0.5) * (pn + pn.transpose());
+      p = pv;
+    }
+    X dx = X::Zero();
+    X ds = X::Zero();
+    for (int k = 0; k < N; ++k) {
+      w->du_newton[k] = w->kff[k];
+      w->du_newton[k].noalias() += w->K[k] * dx;
+      if (k > 0) w->w_lambda[k].noalias() = w->K[k] * ds;
+      X nx;
+      nx.noalias() = w->A[k] * dx + w->B[k] * w->du_newton[k];
+      dx = nx;
+      X ns;
+      ns.noalias() = w->A[k] * ds + w->B[k] * w->w_lambda[k];
+      ds = ns;
+    }
+    for (int k = 0; k < N; ++k) {
+      if (!all_finite_u(w->du_newton[k])) return false;
+    }
+    return true;
+  }
+
+  // Projected Newton on the box for fixed lambda. Returns true when w->du is the exact box-QP
+  // minimiser (a full Newton step that kept its face), false at the cap or on failure.
+  static bool box_qp(const OcpData<D>& d, const SolverSettings& s, real_t lambda, int* left,
+                     OcpWorkspace<D>* w, bool* failed) {
+    bool full_prev = false;
+    std::array<std::array<bool, NU>, N> fixed_prev = w->fixed;
+    for (int guard = 0; guard <= s.max_qp_iterations; ++guard) {
+      gradient(d, *w, lambda, w->du, &w->grad, &w->dx);
+      // Bertsekas' epsilon-active set: inputs within eps of a bound that the gradient pushes
+      // against are held on that bound; eps shrinks with the projected-gradient norm, so at
+      // the solution only the truly active bounds are held.
+      real_t pg = 0;
+      for (int k = 0; k < N; ++k) {
+        const U z = clip_box<NU>(U(w->du[k] - w->grad[k]), w->dlo[k], w->dhi[k]);
+        pg = std::fmax(pg, (z - w->du[k]).cwiseAbs().maxCoeff());
+      }
+      bool same = true;
+      bool on_bounds = true;
+      for (int k = 0; k < N; ++k) {
+        for (int i = 0; i < NU; ++i) {
+          const real_t g = w->grad[k][i];
+          const real_t x = w->du[k][i];
+          const real_t lo = w->dlo[k][i], hi = w->dhi[k][i];
+          const real_t eps = std::fmin(pg, R(1e-3) * (hi - lo));
+          const bool at_lo = x <= lo + eps && g > R(0);
+          const bool at_hi = x >= hi - eps && g < R(0);
+          const bool f = at_lo || at_hi || lo == hi;
+          w->fixed[k][i] = f;
+          w->fix_value[k][i] = at_hi ? hi : lo;
+          if (f && x != w->fix_value[k][i]) on_bounds = false;
+          if (f != fixed_prev[k][i]) same = false;
+        }
+      }
+      if (full_prev && same && on_bounds) return true;
+      if (*left <= 0) return false;
+      --*left;
+      if (!riccati(d, lambda, w)) {
+        *failed = true;
+        return false;
+      }
+      // A free input sitting on its bound whose Newton step points out of the box would be
+      // clipped on the arc, which can destroy descent: hold it too and recompute the step.
+      for (int refine = 0; refine<N * NU&& * left> 0; ++refine) {
+        bool blocked = false;
+        for (int k = 0; k < N; ++k) {
+          for (int i = 0; i < NU; ++i) {
+            if (w->fixed[k][i]) continue;
+            const real_t x = w->du[k][i];
+            const real_t v = w->du_newton[k][i];
+            if ((x <= w->dlo[k][i] && v < x) || (x >= w->dhi[k][i] && v > x)) {
+              w->fixed[k][i] = true;
+              w->fix_value[k][i] = x <= w->dlo[k][i] ? w->dlo[k][i] : w->dhi[k][i];
+              blocked = true;
+            }
+          }
+        }
+        if (!blocked) break;
+        --*left;
+        if (!riccati(d, lambda, w)) {
+          *failed = true;
+          return false;
+        }
+      }
+      fixed_prev = w->fixed;
+      bool inside = true;
+      for (int k = 0; k < N && inside; ++k) {
+        for (int i = 0; i < NU; ++i) {
+          const real_t v = w->du_newton[k][i];
+          if (v < w->dlo[k][i] || v > w->dhi[k][i]) {
+            inside = false;
+            break;
+          }
+        }
+      }
+      if (inside) {
+        w->du = w->du_newton;
+        full_prev = true;
+        continue;
+      }
+      full_prev = false;
+      const real_t q0 = qp_value(d, *w, lambda, w->du);
+      real_t alpha = 1;
+      bool moved = false;
+      for (int ls = 0; ls <= s.max_line_search; ++ls) {
+        real_t decrease = 0;
+        for (int k = 0; k < N; ++k) {
+          const U z = w->du[k] + alpha * (w->du_newton[k] - w->du[k]);
+          w->du_trial[k] = clip_box<NU>(z, w->dlo[k], w->dhi[k]);
+          decrease += w->grad[k].dot(w->du_trial[k] - w->du[k]);
+        }
+        const real_t q = qp_value(d, *w, lambda, w->du_trial);
+        if (q <= q0 + R(1e-4) * decrease) {
+          moved = true;
+          break;
+        }
+        alpha *= R(0.5);
+      }
+#ifdef GN_SQP_TRACE
+      {
+        int nf = 0;
+        real_t gd = 0;
+        for (int k = 0; k < N; ++k) {
+          for (int i = 0; i < NU; ++i) nf += w->fixed[k][i];
+          gd += w->grad[k].dot(w->du_newton[k] - w->du[k]);
+        }
+        std::printf("    arc: q0 %.12g moved %d alpha %g fixed %d g'd %g qN %.12g\n", q0, moved,
+                    alpha, nf, gd, qp_value(d, *w, lambda, w->du_newton));
+      }
+#endif
+      if (!moved) return false;
+      w->du = w->du_trial;
+    }
+    return false;
+  }
+
+  // The QP with the halfspace a^T (u0 + du0) <= b, lambda by a safeguarded exact Newton.
+  static bool solve_qp(const OcpData<D>& d, const SolverSettings& s, const U& u0, real_t* lambda,
+                       int* left, OcpWorkspace<D>* w, bool* exact, bool* relaxed) {
+    *exact = false;
+    *relaxed = false;
+    real_t bq = d.b - d.a.dot(u0);
+    const real_t tol = s.halfspace_tol * (R(1) + std::fabs(d.b));
+    for (int k = 0; k < N; ++k) {
+      for (int i = 0; i < NU; ++i) w->fixed[k][i] = false;
+    }
+    if (box_min_dot<NU>(d.a, d.u_lo, d.u_hi) > d.b) {
+      // No box point satisfies the halfspace: hold u0 at the box corner minimising a^T u0 and
+      // drop the halfspace (the relaxation the status reports).
+      *relaxed = true;
+      for (int i = 0; i < NU; ++i) {
+        if (d.a[i] > R(0)) w->dhi[0][i] = w->dlo[0][i];
+        if (d.a[i] < R(0)) w->dlo[0][i] = w->dhi[0][i];
+        w->du[0][i] = clamp_r(w->du[0][i], w->dlo[0][i], w->dhi[0][i]);
+      }
+      *lambda = 0;
+      bool failed = false;
+      *exact = box_qp(d, s, R(0), left, w, &failed);
+      return !failed;
+    }
+    real_t lo = 0, hi = std::numeric_limits<real_t>::infinity();
+    real_t lam = *lambda;
+    for (int it = 0; it < 2 * s.max_qp_iterations + 2; ++it) {
+      bool failed = false;
+      const bool box_exact = box_qp(d, s, lam, left, w, &failed);
+      if (failed) return false;
+      const real_t sv = d.a.dot(w->du[0]) - bq;
+#ifdef GN_SQP_TRACE
+      std::printf("  lam %g box_exact %d sv %g left %d\n", lam, box_exact, sv, *left);
+#endif
+      if ((sv <= tol && lam == R(0)) || std::fabs(sv) <= tol) {
+        *lambda = lam;
+        *exact = box_exact;
+        return true;
+      }
+      if (*left <= 0) break;
+      if (sv > R(0)) {
+        lo = lam;
+      } else {
+        hi = lam;
+      }
+      const real_t slope = d.a.dot(w->w_lambda[0]);
+      real_t next = slope < R(0) ? lam - sv / slope : -R(1);
+      const bool hi_finite = hi < std::numeric_limits<real_t>::infinity();
+      if (!(next > lo) || (hi_finite && !(next < hi)) || !std::isfinite(next)) {
+        next = hi_finite ? R(0.5) * (lo + hi) : R(2) * lo + R(1);
+      }
+      if (next < R(0)) next = 0;
+      lam = next;
+    }
+    *lambda = lam;
+    return true;  // capped: not exact; the outer safeguard projection keeps u0 feasible
+  }
+
+  static real_t clamp_r(real_t x, real_t lo, real_t hi) {
+    return x < lo ? lo : (x > hi ? hi : x);
+  }
+};
+
+}  // namespace auv

@@ -1,0 +1,156 @@
+#include "firmware/control/mpc/hierarchical_dlmpc.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "firmware/control/backstepping.hpp"
+#include "firmware/core/math.hpp"
+#include "firmware/reference/helix.hpp"
+
+namespace auv {
+
+template <int N>
+Status HierarchicalDlmpc<N>::step(const ControllerConfig& c, const Model& model, const Input& in,
+                                  Output* out) {
+  const real_t h = seconds(c.control_period);
+  const real_t t = seconds(in.t);
+  const real_t inf = std::numeric_limits<real_t>::infinity();
+  const BacksteppingGains& g = c.gains;
+  const bool literal = c.mpc.literal_input_cost;
+
+  // ---- Position layer (10)-(11) ------------------------------------------------------------
+  PositionProblem& pp = pos_problem_;
+  OcpData<Dims>& pd = pos_data_;
+  pp.h = h;
+  pp.q1 = c.weights.q1;
+  pp.qij = c.weights.qij;
+  ReferenceSample r0{};
+  for (int k = 0; k <= N; ++k) {
+    const ReferenceSample r = helix_reference(c.reference, t + static_cast<real_t>(k) * h);
+    if (k == 0) r0 = r;
+    const Vec5 eta_ir = r.eta + c.offset;
+    pp.eta_ref[static_cast<std::size_t>(k)] = eta_ir;
+    if (k < N) {
+      // Feed-forward: the body velocity that moves along the reference, J^-1(eta_ir) eta_r'.
+      pd.u_ref[static_cast<std::size_t>(k)] =
+          literal ? Vec5(Vec5::Zero()) : Vec5(kinematics_J_inv(eta_ir) * r.eta_dot);
+    }
+  }
+  pp.neighbour_count = 0;
+  for (std::uint8_t j = 0; j < c.neighbours.count; ++j) {
+    if (in.neighbour_plan == nullptr || !(*in.have_neighbour_plan)[j]) continue;
+    const TrajectoryBroadcast& b = (*in.neighbour_plan)[j];
+    if (b.period == 0 || b.length == 0 || b.stamp > in.t) continue;
+    const std::uint64_t shift = (in.t - b.stamp + b.period / 2) / b.period;
+    const std::uint8_t slot = pp.neighbour_count++;
+    pp.weight[slot] = c.neighbours.weight[j];
+    for (int k = 0; k <= N; ++k) {
+      std::uint64_t idx = shift + static_cast<std::uint64_t>(k);
+      if (idx >= b.length) idx = b.length - 1u;
+      pp.neighbour_target[slot][static_cast<std::size_t>(k)] =
+          b.eta[idx] + c.neighbours.relative[j];
+    }
+  }
+  pd.x0 = in.eta;
+  pd.r = c.weights.r1;
+  pd.u_lo = -c.limits.nu_max;
+  pd.u_hi = c.limits.nu_max;
+  pd.x_lo = Vec5::Constant(-inf);
+  pd.x_hi = Vec5::Constant(inf);
+  pd.x_lo[kZ] = c.limits.z_min;
+  pd.x_hi[kZ] = c.limits.z_max;
+  pd.x_lo[kTheta] = -c.limits.theta_max;
+  pd.x_hi[kTheta] = c.limits.theta_max;
+
+  // (16'): e^T L1 (J nu0 - eta_r') <= -s_p e^T L1 Kp e, linear in nu0.
+  const Vec5 e = pose_error(in.eta, pp.eta_ref[0]);
+  const Vec5 eta_dot = kinematics_J(in.eta) * in.nu;
+  const VirtualVelocity vv =
+      position_virtual_law(in.eta, eta_dot, e, r0.eta_dot, r0.eta_ddot, g.kp, c.limits.nu_max);
+  const Vec5 l1e = g.lambda1.cwiseProduct(e);
+  const real_t vp_bound = -vv.scale * l1e.dot(g.kp.cwiseProduct(e));
+  pd.a = kinematics_J(in.eta).transpose() * l1e;
+  pd.b = vp_bound + l1e.dot(r0.eta_dot);
+
+  if (pos_sol_.valid) PositionSolver::shift(&pos_sol_);
+  pos_warm_ = pos_sol_;
+  out->position = PositionSolver::solve(pp, pd, c.mpc.position, &pos_ws_, &pos_sol_);
+  if (out->position.status == SolverStatus::kNumericalFailure) {
+    pos_sol_.valid = false;
+    vel_sol_.valid = false;
+    return Status::kNonFinite;
+  }
+
+  // ---- Velocity layer (17)-(18), reference = the whole optimal velocity sequence ------------
+  VelocityProblem& vp = vel_problem_;
+  OcpData<Dims>& vd = vel_data_;
+  const auto& plan = pos_sol_.u;
+  vp.h = h;
+  vp.model = model;
+  vp.tau_d = in.tau_d_hat;
+  vp.q2 = c.weights.q2;
+  // nu_k (k = 1..N) tracks the velocity commanded over the interval before it, nu_d,k-1: the
+  // position layer assumed nu = plan[k-1] on [(k-1)h, kh), so the velocity layer reaches the
+  // first command after one sample rather than skipping it.
+  vp.nu_ref[0] = plan[0];
+  for (int k = 1; k <= N; ++k) {
+    vp.nu_ref[static_cast<std::size_t>(k)] = plan[static_cast<std::size_t>(k - 1)];
+  }
+  for (int k = 0; k < N; ++k) {
+    const Vec5& v0 = plan[static_cast<std::size_t>(k)];
+    const Vec5& v1 = plan[static_cast<std::size_t>(k + 1 < N ? k + 1 : N - 1)];
+    // Feed-forward: C nu_d + D nu_d + M nu_d' - tau_d_hat, the force that follows the plan.
+    vd.u_ref[static_cast<std::size_t>(k)] =
+        literal ? Vec5(Vec5::Zero())
+                : Vec5(model.coriolis(v0) + model.damping(v0) +
+                       model.mass.cwiseProduct(v1 - v0) / h - in.tau_d_hat);
+  }
+  vd.x0 = in.nu;
+  vd.r = c.weights.r2;
+  vd.u_lo = -c.limits.tau_max;
+  vd.u_hi = c.limits.tau_max;
+  vd.x_lo = -c.limits.nu_max;
+  vd.x_hi = c.limits.nu_max;
+
+  // (23'): velocity part of (20) <= -s_v ve^T L2 Kv ve, linear in tau0.
+  const Vec5 nu_d = plan[0];
+  const Vec5 nu_d_dot = N > 1 ? Vec5((plan[1] - plan[0]) / h) : Vec5(Vec5::Zero());
+  const Vec5 ve = in.nu - nu_d;
+  const VirtualForce vf =
+      velocity_virtual_law(model, in.nu, nu_d, nu_d_dot, in.tau_d_hat, g.kv, c.limits.tau_max);
+  const Vec5 l2ve = g.lambda2.cwiseProduct(ve);
+  const real_t vv_bound = -vf.scale * l2ve.dot(g.kv.cwiseProduct(ve));
+  const real_t vv_const = lyapunov_velocity_rate_part(model, in.nu, ve, nu_d_dot, in.tau_d_hat,
+                                                      Vec5::Zero(), g.lambda2);
+  vd.a = l2ve.cwiseQuotient(model.mass);
+  vd.b = vv_bound - vv_const;
+
+  if (vel_sol_.valid) VelocitySolver::shift(&vel_sol_);
+  vel_warm_ = vel_sol_;
+  out->velocity = VelocitySolver::solve(vp, vd, c.mpc.velocity, &vel_ws_, &vel_sol_);
+  if (out->velocity.status == SolverStatus::kNumericalFailure) {
+    vel_sol_.valid = false;
+    return Status::kNonFinite;
+  }
+
+  out->tau = vel_sol_.u[0];
+  out->nu_d = nu_d;
+  for (int k = 0; k <= N; ++k) {
+    out->eta_plan[static_cast<std::size_t>(k)] = pos_sol_.x[static_cast<std::size_t>(k)];
+  }
+  out->eta_error = e;
+  out->v_p = lyapunov_position(e, g.lambda1);
+  out->v_v = lyapunov_velocity(ve, g.lambda2, out->v_p);
+  out->v_p_rate_cmd = lyapunov_position_rate(in.eta, e, nu_d, r0.eta_dot, g.lambda1);
+  out->v_p_rate_bound = vp_bound;
+  out->v_v_rate_cmd =
+      lyapunov_velocity_rate_part(model, in.nu, ve, nu_d_dot, in.tau_d_hat, out->tau, g.lambda2);
+  out->v_v_rate_bound = vv_bound;
+  out->nu_scale = vv.scale;
+  out->tau_scale = vf.scale;
+  return Status::kOk;
+}
+
+template class HierarchicalDlmpc<static_cast<int>(kDefaultHorizon)>;
+
+}  // namespace auv

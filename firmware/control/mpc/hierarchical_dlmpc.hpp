@@ -1,0 +1,89 @@
+// Scheme (a): the two DLMPC layers of Algorithm 1 for one vehicle, with their Lyapunov
+// constraints built from the bounded virtual laws (backstepping.hpp):
+//   position layer (16'): V_p'(nu_0) <= -s_p e^T L1 Kp e          (s_p: bounded law (14))
+//   velocity layer (23'): V_v'(tau_0) <= -s_v ve^T L2 Kv ve       (s_v: bounded law (21))
+// The bounded law itself satisfies each with equality whenever its feed-forward fits the box,
+// so both are always feasible then (the paper's (16)/(23) are not during the transient; see
+// docs/solver.md). All memory is in this object (fixed size, horizon N a template parameter).
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "firmware/control/controller_config.hpp"
+#include "firmware/control/mpc/gn_sqp.hpp"
+#include "firmware/control/mpc/position_layer.hpp"
+#include "firmware/control/mpc/velocity_layer.hpp"
+#include "firmware/core/status.hpp"
+#include "firmware/msg/messages.hpp"
+
+namespace auv {
+
+template <int N>
+class HierarchicalDlmpc {
+ public:
+  using PositionProblem = PositionLayerProblem<N>;
+  using VelocityProblem = VelocityLayerProblem<N>;
+  using PositionSolver = GaussNewtonSqp<PositionProblem>;
+  using VelocitySolver = GaussNewtonSqp<VelocityProblem>;
+  using Dims = typename PositionProblem::Dims;
+
+  // What one step needs (all from the controller's messages and configuration).
+  struct Input {
+    time_us t = 0;
+    Vec5 eta = Vec5::Zero();
+    Vec5 nu = Vec5::Zero();
+    Vec5 tau_d_hat = Vec5::Zero();
+    const std::array<TrajectoryBroadcast, kMaxNeighbours>* neighbour_plan = nullptr;
+    const std::array<bool, kMaxNeighbours>* have_neighbour_plan = nullptr;
+  };
+
+  struct Output {
+    Vec5 tau = Vec5::Zero();   // first force, inside the force box
+    Vec5 nu_d = Vec5::Zero();  // first velocity of the position plan
+    std::array<Vec5, N + 1> eta_plan{};
+    SolverStats position{};
+    SolverStats velocity{};
+    Vec5 eta_error = Vec5::Zero();
+    real_t v_p = 0, v_v = 0;
+    real_t v_p_rate_cmd = 0, v_p_rate_bound = 0;
+    real_t v_v_rate_cmd = 0, v_v_rate_bound = 0;
+    real_t nu_scale = 1, tau_scale = 1;
+  };
+
+  void reset() {
+    pos_sol_.valid = false;
+    vel_sol_.valid = false;
+    pos_sol_.lambda = 0;
+    vel_sol_.lambda = 0;
+  }
+
+  // One step of Algorithm 1. kNonFinite / kSingular: a layer failed numerically (the caller
+  // falls back to the bounded backstepping laws); the output is then not to be applied.
+  Status step(const ControllerConfig& c, const Model& model, const Input& in, Output* out);
+
+  // Problem data of the last step, for tests, benchmarks and the IPOPT cross-check.
+  const PositionProblem& position_problem() const { return pos_problem_; }
+  const OcpData<Dims>& position_data() const { return pos_data_; }
+  const VelocityProblem& velocity_problem() const { return vel_problem_; }
+  const OcpData<Dims>& velocity_data() const { return vel_data_; }
+  const OcpSolution<Dims>& position_solution() const { return pos_sol_; }
+  const OcpSolution<Dims>& velocity_solution() const { return vel_sol_; }
+  // Warm starts as they were before the last step's solves (for replaying instances).
+  const OcpSolution<Dims>& position_warm_start() const { return pos_warm_; }
+  const OcpSolution<Dims>& velocity_warm_start() const { return vel_warm_; }
+
+ private:
+  PositionProblem pos_problem_{};
+  OcpData<Dims> pos_data_{};
+  OcpWorkspace<Dims> pos_ws_{};
+  OcpSolution<Dims> pos_sol_{};
+  OcpSolution<Dims> pos_warm_{};
+  VelocityProblem vel_problem_{};
+  OcpData<Dims> vel_data_{};
+  OcpWorkspace<Dims> vel_ws_{};
+  OcpSolution<Dims> vel_sol_{};
+  OcpSolution<Dims> vel_warm_{};
+};
+
+}  // namespace auv

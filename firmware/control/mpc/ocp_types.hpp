@@ -1,0 +1,75 @@
+// Fixed-size typedef block and the data of one optimal control problem (OCP) of the form
+//
+//   min  sum_{k=1..N} l_k(x_k) + sum_{k=0..N-1} |u_k - u_ref,k|^2_R + soft state-box penalty
+//   s.t. x_{k+1} = F(x_k, u_k), x_0 given,
+//        u_lo <= u_k <= u_hi,  a^T u_0 <= b  (the Lyapunov constraint on the first input).
+//
+// l_k and F come from a problem class (static polymorphism, see gn_sqp.hpp for the concept);
+// everything else is data in OcpData. Sizes are template parameters, so the position layer
+// (5, 5, N), the velocity layer (5, 5, N) and scheme (b)'s single layer (10, 5, N) are three
+// instantiations of the same code.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+
+#include "firmware/core/config.hpp"
+
+namespace auv {
+
+template <int NX_, int NU_, int N_>
+struct OcpDims {
+  static constexpr int NX = NX_;
+  static constexpr int NU = NU_;
+  static constexpr int N = N_;
+  using X = Eigen::Matrix<real_t, NX, 1>;
+  using U = Eigen::Matrix<real_t, NU, 1>;
+  using MXX = Eigen::Matrix<real_t, NX, NX>;
+  using MXU = Eigen::Matrix<real_t, NX, NU>;
+  using MUX = Eigen::Matrix<real_t, NU, NX>;
+  using MUU = Eigen::Matrix<real_t, NU, NU>;
+  using XTraj = std::array<X, N + 1>;  // x_0 .. x_N
+  using UTraj = std::array<U, N>;      // u_0 .. u_{N-1}
+};
+
+template <class D>
+struct OcpData {
+  typename D::X x0;
+  typename D::UTraj u_ref;   // input term target (feed-forward, or zero for the literal form)
+  typename D::U r;           // input weight diagonal R
+  typename D::U u_lo, u_hi;  // input box (every stage)
+  typename D::X x_lo, x_hi;  // soft state box (+-inf components: unbounded)
+  typename D::U a;           // Lyapunov halfspace a^T u_0 <= b
+  real_t b;
+};
+
+// The solver's output and warm start: u on entry is the initial guess.
+template <class D>
+struct OcpSolution {
+  typename D::UTraj u;
+  typename D::XTraj x;  // rollout of u from x0 with the prediction model
+  real_t lambda = 0;    // halfspace multiplier
+  bool valid = false;   // u holds a usable warm start
+};
+
+// Everything a solve needs besides the settings, data and solution: linearisation, Riccati
+// factors and QP iterates. Its size is the solver's static memory.
+template <class D>
+struct OcpWorkspace {
+  std::array<typename D::MXX, D::N> A;
+  std::array<typename D::MXU, D::N> B;
+  std::array<typename D::MUX, D::N> K;     // Riccati feedback of the current face
+  std::array<typename D::U, D::N> kff;     // Riccati feed-forward of the current face
+  std::array<typename D::X, D::N + 1> qd;  // state-cost Hessian diagonal at x_k
+  std::array<typename D::X, D::N + 1> qg;  // state-cost gradient at x_k
+  std::array<typename D::U, D::N> rg;      // input-cost gradient at u_k
+  typename D::UTraj du, du_trial, du_newton, grad, w_lambda, dlo, dhi, fix_value;
+  typename D::UTraj u_trial;
+  typename D::XTraj x_trial, dx;
+  std::array<typename D::MXX, D::N> A_trial;
+  std::array<typename D::MXU, D::N> B_trial;
+  std::array<std::array<bool, D::NU>, D::N> fixed;
+  typename D::MUU huu0;  // masked H_uu of stage 0 (for the halfspace sensitivity)
+};
+
+}  // namespace auv
