@@ -5,6 +5,7 @@
 
 #include "firmware/control/astasmc.hpp"
 #include "firmware/control/backstepping.hpp"
+#include "firmware/control/mpc/solver_settings.hpp"
 #include "firmware/control/scheme.hpp"
 #include "firmware/core/config.hpp"
 #include "firmware/formation/formation.hpp"
@@ -41,6 +42,15 @@ struct ObserverGains {
   real_t beta3;
 };
 
+// Solver settings of the DLMPC layers (docs/solver.md, scenario table [mpc]).
+struct MpcSettings {
+  SolverSettings position{};  // position layer (10)-(11)
+  SolverSettings velocity{};  // velocity layer (17)-(18)
+  // false (default): input term |u - u_ff|^2_R, u_ff the feed-forward holding the reference;
+  // true: the paper's literal |u|^2_R (steady offset, see docs/solver.md).
+  bool literal_input_cost = false;
+};
+
 struct ControllerConfig {
   std::uint8_t vehicle_index = 0;  // 0-based
   Scheme scheme = Scheme::kBackstepping;
@@ -58,6 +68,7 @@ struct ControllerConfig {
   time_us nav_period = 20000;       // navigation samples at 50 Hz
   std::uint8_t horizon = static_cast<std::uint8_t>(kDefaultHorizon);
   AstasmcGains astasmc = astasmc_gains_default();  // scheme (c) only
+  MpcSettings mpc{};
 };
 
 // The observer's settings as configured (gains, kind, nav period). check() of the result says

@@ -10,6 +10,7 @@
 
 #include "firmware/control/astasmc.hpp"
 #include "firmware/control/controller_config.hpp"
+#include "firmware/control/mpc/hierarchical_dlmpc.hpp"
 #include "firmware/core/status.hpp"
 #include "firmware/msg/messages.hpp"
 #include "firmware/observer/disturbance_observer.hpp"
@@ -34,6 +35,11 @@ struct StepDiagnostics {
   real_t tau_scale = 1;                 // s of the bounded velocity law
   std::uint16_t iterations = 0;         // solver iterations (0 for non-MPC schemes)
   std::uint8_t solver_status = 0;
+  // Hierarchical DLMPC: per-layer solver statistics (iterations = sum of both layers' QP
+  // iterations, solver_status = position status | velocity status << 4, see SolverStatus).
+  SolverStats mpc_position{};
+  SolverStats mpc_velocity{};
+  bool mpc_fallback = false;  // a layer failed numerically: the backstepping laws were applied
 };
 
 struct ControlOutput {
@@ -61,10 +67,14 @@ class FormationController {
 
   const ControllerConfig& config() const { return config_; }
   const DisturbanceObserver& observer() const { return observer_; }
+  // The hierarchical DLMPC's problems and solutions of the last step (tests, benchmarks).
+  using Dlmpc = HierarchicalDlmpc<static_cast<int>(kDefaultHorizon)>;
+  const Dlmpc& dlmpc() const { return dlmpc_; }
 
  private:
   Status step_backstepping(time_us t, ControlOutput* out);
   Status step_astasmc(time_us t, ControlOutput* out);
+  Status step_hierarchical_dlmpc(time_us t, ControlOutput* out);
   // Body-frame lumped disturbance estimate tau_d_hat for the prediction models and laws
   // (zero for observer kind none or before the first navigation sample).
   Vec5 disturbance_estimate() const { return observer_.tau_d_hat(); }
@@ -80,6 +90,7 @@ class FormationController {
   std::array<TrajectoryBroadcast, kMaxNeighbours> neighbour_plan_{};
   std::array<bool, kMaxNeighbours> have_neighbour_plan_{};
   AstasmcLaw astasmc_{};  // scheme (c) state
+  Dlmpc dlmpc_{};
 };
 
 }  // namespace auv

@@ -98,6 +98,12 @@ ControllerConfig controller_config(const Scenario& s, std::size_t i) {
   c.astasmc.gamma1 = static_cast<real_t>(s.astasmc.gamma1);
   c.astasmc.epsilon = static_cast<real_t>(s.astasmc.epsilon);
   c.astasmc.leader_gain = static_cast<real_t>(s.astasmc.leader_gain);
+  for (SolverSettings* m : {&c.mpc.position, &c.mpc.velocity}) {
+    m->max_sqp_iterations = static_cast<std::uint16_t>(s.mpc_max_sqp_iterations);
+    m->max_qp_iterations = static_cast<std::uint16_t>(s.mpc_max_qp_iterations);
+    m->state_penalty = static_cast<real_t>(s.mpc_state_penalty);
+  }
+  c.mpc.literal_input_cost = s.mpc_input_cost == "literal";
   return c;
 }
 

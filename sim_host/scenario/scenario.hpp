@@ -78,6 +78,12 @@ struct Scenario {
   double leso_bandwidth = 1.0;
   AstasmcSettings astasmc;  // optional [astasmc] table
 
+  // Optional [mpc] table: DLMPC solver settings (docs/scenario.md). Defaults = the firmware's.
+  int mpc_max_sqp_iterations = 3;
+  int mpc_max_qp_iterations = 24;
+  std::string mpc_input_cost = "offset_free";  // or "literal" (the paper's |u|^2_R)
+  double mpc_state_penalty = 1e4;
+
   std::vector<VehicleSpec> vehicles;
   std::vector<std::vector<double>> adjacency;  // a_ij: i receives from j
 };
