@@ -1,3 +1,13 @@
 # Hardware abstraction: what the OS or board provides (time, CAN, logging).
+# Interfaces and the heap-free backends (in-memory bus, lockstep clock, bare-metal stub) are
+# headers, usable from the core and the target build.
 add_library(auv_hal INTERFACE)
-target_include_directories(auv_hal INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(auv_hal INTERFACE ${PROJECT_SOURCE_DIR})
+target_link_libraries(auv_hal INTERFACE auv_core)
+
+# Linux backends (SocketCAN, userspace hub bus, clocks, logging): host / Linux targets only.
+if(AUV_BUILD_HOST)
+  add_library(auv_hal_linux STATIC linux/socketcan_bus.cpp linux/hub_bus.cpp)
+  target_link_libraries(auv_hal_linux PUBLIC auv_hal)
+  target_compile_options(auv_hal_linux PRIVATE -Wall -Wextra -Werror -Wshadow)
+endif()

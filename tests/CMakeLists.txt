@@ -14,6 +14,8 @@ foreach(src ${AUV_UNIT_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE auv_sim auv_no_heap Catch2::Catch2WithMain)
+  # CAN protocol, HAL and the CAN SIL (issue 6).
+  target_link_libraries(${name} PRIVATE auv_can_host)
   target_compile_options(${name} PRIVATE -Wall -Wextra -Werror)
   target_compile_definitions(${name} PRIVATE
     AUV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

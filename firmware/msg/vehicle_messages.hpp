@@ -1,0 +1,80 @@
+// Messages of the vehicle program besides the controller's own (messages.hpp): status and
+// diagnostics, time sync, leader reference, mode and parameter commands. Plain data; their
+// CAN layout is in firmware/protocol/catalogue.hpp.
+#pragma once
+
+#include <cstdint>
+
+#include "firmware/msg/messages.hpp"
+#include "firmware/reference/helix.hpp"
+
+namespace auv {
+
+// Modes of the vehicle program (firmware/app/vehicle_app.hpp documents the transitions).
+enum class VehicleMode : std::uint8_t {
+  kIdle = 0,      // configured, commands zero force, waits for a run command
+  kRun = 1,       // the configured scheme
+  kFallback = 2,  // bounded backstepping laws (14) + (21): no neighbours or solver needed
+  kSafe = 3,      // zero force (no navigation, or commanded)
+};
+
+constexpr const char* mode_name(VehicleMode m) {
+  switch (m) {
+    case VehicleMode::kIdle:
+      return "idle";
+    case VehicleMode::kRun:
+      return "run";
+    case VehicleMode::kFallback:
+      return "fallback";
+    case VehicleMode::kSafe:
+      return "safe";
+  }
+  return "unknown";
+}
+
+struct StageTiming {
+  std::uint32_t min_us = 0, max_us = 0, mean_us = 0;
+};
+
+struct ControllerStatusMsg {
+  time_us stamp = 0;
+  VehicleMode mode = VehicleMode::kIdle;
+  std::uint8_t scheme = 0;
+  std::uint8_t ctrl_status = 0;  // auv::Status of the last step
+  std::uint8_t solver_status = 0;
+  std::uint16_t iterations = 0;
+  std::uint16_t deadline_misses = 0;  // saturating
+  std::uint32_t frames_dropped = 0;   // every reason of the decoder summed
+  std::uint32_t nav_rx = 0;
+  std::uint32_t traj_rx = 0;
+  StageTiming decode, control, publish;  // 4 us resolution on the bus, saturating at 262 ms
+};
+
+struct TimeSync {
+  time_us time = 0;
+  std::uint32_t sequence = 0;
+  std::uint8_t flags = 0;  // kTimeSyncStep: run the control step at `time` (lockstep)
+};
+inline constexpr std::uint8_t kTimeSyncStep = 1;
+
+struct LeaderReference {
+  HelixParams helix{};
+};
+
+struct ModeCommand {
+  VehicleMode mode = VehicleMode::kIdle;  // kFallback cannot be commanded (it is automatic)
+  std::uint8_t scheme = 255;              // Scheme value, 255 = keep the current scheme
+};
+
+enum class ParameterId : std::uint8_t {
+  kNavTimeout = 1,        // s without a navigation sample before safe mode
+  kNeighbourTimeout = 2,  // s without a neighbour's trajectory before fallback
+  kRecoveryHold = 3,      // s of fresh inputs before leaving fallback/safe
+};
+
+struct ParameterCommand {
+  ParameterId id = ParameterId::kNavTimeout;
+  double value = 0;
+};
+
+}  // namespace auv

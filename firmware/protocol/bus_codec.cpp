@@ -1,0 +1,234 @@
+#include "firmware/protocol/bus_codec.hpp"
+
+namespace auv::can {
+
+std::size_t Encoder::emit(MessageKind k, std::uint8_t vehicle, const std::uint8_t* payload,
+                          std::size_t n, CanFrame* frames, std::size_t max) {
+  if (n == 0 || vehicle >= kIdVehicles) return 0;
+  std::uint8_t& tid = transfer_id_[static_cast<std::size_t>(k)][vehicle];
+  const std::size_t count = make_frames(can_id(k, vehicle), tid, mode_, payload, n, frames, max);
+  if (count > 0) tid = static_cast<std::uint8_t>((tid + 1) & kTransferIdMask);
+  return count;
+}
+
+std::size_t Encoder::encode(const TimeSync& m, CanFrame* frames, std::size_t max) {
+  return emit(MessageKind::kTimeSync, 0, scratch_.data(), pack(m, scratch_.data(), scratch_.size()),
+              frames, max);
+}
+std::size_t Encoder::encode(const LeaderReference& m, CanFrame* frames, std::size_t max) {
+  return emit(MessageKind::kLeaderReference, 0, scratch_.data(),
+              pack(m, scratch_.data(), scratch_.size()), frames, max);
+}
+std::size_t Encoder::encode(std::uint8_t vehicle, const ModeCommand& m, CanFrame* frames,
+                            std::size_t max) {
+  return emit(MessageKind::kModeCommand, vehicle, scratch_.data(),
+              pack(m, scratch_.data(), scratch_.size()), frames, max);
+}
+std::size_t Encoder::encode(std::uint8_t vehicle, const ParameterCommand& m, CanFrame* frames,
+                            std::size_t max) {
+  return emit(MessageKind::kParameterCommand, vehicle, scratch_.data(),
+              pack(m, scratch_.data(), scratch_.size()), frames, max);
+}
+std::size_t Encoder::encode(std::uint8_t vehicle, const NavSolution& m, CanFrame* frames,
+                            std::size_t max) {
+  NavPose pose;
+  pose.stamp = m.stamp;
+  pose.eta = m.eta;
+  NavVelocity vel;
+  vel.stamp = m.stamp;
+  vel.nu = m.nu;
+  // Both halves are checked before either is sent, so a bad sample sends nothing.
+  std::array<std::uint8_t, 64> second{};
+  const std::size_t n1 = pack(pose, scratch_.data(), scratch_.size());
+  const std::size_t n2 = pack(vel, second.data(), second.size());
+  if (n1 == 0 || n2 == 0) return 0;
+  const std::size_t a = emit(MessageKind::kNavPose, vehicle, scratch_.data(), n1, frames, max);
+  if (a == 0) return 0;
+  const std::size_t b =
+      emit(MessageKind::kNavVelocity, vehicle, second.data(), n2, frames + a, max - a);
+  return b == 0 ? 0 : a + b;
+}
+std::size_t Encoder::encode(std::uint8_t vehicle, const ForceCommand& m, CanFrame* frames,
+                            std::size_t max) {
+  return emit(MessageKind::kForceCommand, vehicle, scratch_.data(),
+              pack(m, scratch_.data(), scratch_.size()), frames, max);
+}
+std::size_t Encoder::encode(std::uint8_t vehicle, const ControllerStatusMsg& m, CanFrame* frames,
+                            std::size_t max) {
+  return emit(MessageKind::kControllerStatus, vehicle, scratch_.data(),
+              pack(m, scratch_.data(), scratch_.size()), frames, max);
+}
+std::size_t Encoder::encode(const TrajectoryBroadcast& m, CanFrame* frames, std::size_t max) {
+  return emit(MessageKind::kTrajectory, m.vehicle_index, scratch_.data(),
+              pack(m, scratch_.data(), scratch_.size()), frames, max);
+}
+
+Decoder::Decoder() {
+  for (std::uint16_t& m : listen_mask_) m = 0xFFFF;
+}
+
+void Decoder::listen(MessageKind k, std::uint16_t vehicle_mask) {
+  listen_mask_[static_cast<std::size_t>(k)] = vehicle_mask;
+}
+
+void Decoder::listen_none() {
+  for (std::uint16_t& m : listen_mask_) m = 0;
+}
+
+bool Decoder::fresh(std::uint64_t* last, bool* have, time_us stamp, std::uint64_t now_us) {
+  if (*have && stamp <= *last) return false;
+  if (stamp + max_age_us_ < now_us) return false;
+  *last = stamp;
+  *have = true;
+  return true;
+}
+
+bool Decoder::finish_unpack(UnpackResult r) {
+  switch (r) {
+    case UnpackResult::kOk:
+      return true;
+    case UnpackResult::kTruncated:
+      drops_.add(DropReason::kTruncated);
+      return false;
+    case UnpackResult::kMalformed:
+      drops_.add(DropReason::kMalformed);
+      return false;
+    case UnpackResult::kOutOfRange:
+      drops_.add(DropReason::kOutOfRange);
+      return false;
+  }
+  return false;
+}
+
+bool Decoder::accept(const CanFrame& f, std::uint64_t now_us, Decoded* out) {
+  MessageKind kind{};
+  std::uint8_t vehicle = 0;
+  if (f.extended || f.id > 0x7FF) {
+    drops_.add(DropReason::kMalformed);
+    return false;
+  }
+  if (!classify_id(f.id, &kind, &vehicle)) {
+    drops_.add(DropReason::kUnknownId);
+    return false;
+  }
+  const std::uint16_t mask = listen_mask_[static_cast<std::size_t>(kind)];
+  if (!message_def(kind).per_vehicle ? mask == 0 : ((mask >> vehicle) & 1u) == 0) {
+    ++ignored_;
+    return false;
+  }
+  DropReason reason = DropReason::kMalformed;
+  const Reassembler::Result r = reassembler_.accept(f, now_us, &reason);
+  const std::uint32_t lost = reassembler_.take_abandoned();
+  for (std::uint32_t k = 0; k < lost && k < 64; ++k) drops_.add(DropReason::kTruncated);
+  if (r == Reassembler::Result::kDropped) {
+    drops_.add(reason);
+    return false;
+  }
+  if (r != Reassembler::Result::kComplete) return false;
+
+  const std::uint8_t* p = reassembler_.payload();
+  const std::size_t n = reassembler_.payload_size();
+  PerVehicle& pv = vehicles_[vehicle];
+  out->vehicle = vehicle;
+  bool ok = false;
+  switch (kind) {
+    case MessageKind::kTimeSync:
+      if (!finish_unpack(unpack(p, n, &out->sync))) return false;
+      if (have_sync_ && out->sync.time < last_sync_) {
+        drops_.add(DropReason::kStale);
+        return false;
+      }
+      last_sync_ = out->sync.time;
+      have_sync_ = true;
+      out->type = DecodedType::kTimeSync;
+      ok = true;
+      break;
+    case MessageKind::kLeaderReference:
+      ok = finish_unpack(unpack(p, n, &out->leader));
+      out->type = DecodedType::kLeaderReference;
+      break;
+    case MessageKind::kModeCommand:
+      ok = finish_unpack(unpack(p, n, &out->mode));
+      out->type = DecodedType::kModeCommand;
+      break;
+    case MessageKind::kParameterCommand:
+      ok = finish_unpack(unpack(p, n, &out->param));
+      out->type = DecodedType::kParameterCommand;
+      break;
+    case MessageKind::kNavPose:
+    case MessageKind::kNavVelocity: {
+      if (kind == MessageKind::kNavPose) {
+        NavPose pose;
+        if (!finish_unpack(unpack(p, n, &pose))) return false;
+        if (pv.have_pose) drops_.add(DropReason::kTruncated);  // its velocity half never came
+        pv.pose = pose;
+        pv.have_pose = true;
+      } else {
+        NavVelocity vel;
+        if (!finish_unpack(unpack(p, n, &vel))) return false;
+        if (pv.have_vel) drops_.add(DropReason::kTruncated);
+        pv.vel = vel;
+        pv.have_vel = true;
+      }
+      if (!(pv.have_pose && pv.have_vel)) return false;
+      if (pv.pose.stamp != pv.vel.stamp) {
+        // Keep the newer half, the older one lost its partner.
+        drops_.add(DropReason::kTruncated);
+        if (pv.pose.stamp < pv.vel.stamp) {
+          pv.have_pose = false;
+        } else {
+          pv.have_vel = false;
+        }
+        return false;
+      }
+      pv.have_pose = pv.have_vel = false;
+      if (!fresh(&pv.last_nav, &pv.have_nav, pv.pose.stamp, now_us)) {
+        drops_.add(DropReason::kStale);
+        return false;
+      }
+      out->nav.stamp = pv.pose.stamp;
+      out->nav.eta = pv.pose.eta;
+      out->nav.nu = pv.vel.nu;
+      out->type = DecodedType::kNav;
+      ok = true;
+      break;
+    }
+    case MessageKind::kForceCommand:
+      if (!finish_unpack(unpack(p, n, &out->force))) return false;
+      if (!fresh(&pv.last_force, &pv.have_force, out->force.stamp, now_us)) {
+        drops_.add(DropReason::kStale);
+        return false;
+      }
+      out->type = DecodedType::kForce;
+      ok = true;
+      break;
+    case MessageKind::kControllerStatus:
+      if (!finish_unpack(unpack(p, n, &out->status))) return false;
+      if (!fresh(&pv.last_status, &pv.have_status, out->status.stamp, now_us)) {
+        drops_.add(DropReason::kStale);
+        return false;
+      }
+      out->type = DecodedType::kStatus;
+      ok = true;
+      break;
+    case MessageKind::kTrajectory:
+      if (!finish_unpack(unpack(p, n, &out->trajectory))) return false;
+      if (out->trajectory.vehicle_index != vehicle) {  // the id and the payload disagree
+        drops_.add(DropReason::kMalformed);
+        return false;
+      }
+      if (!fresh(&pv.last_traj, &pv.have_traj, out->trajectory.stamp, now_us)) {
+        drops_.add(DropReason::kStale);
+        return false;
+      }
+      out->type = DecodedType::kTrajectory;
+      ok = true;
+      break;
+    case MessageKind::kCount:
+      break;
+  }
+  if (ok) ++accepted_;
+  return ok;
+}
+
+}  // namespace auv::can

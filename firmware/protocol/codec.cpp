@@ -1,0 +1,248 @@
+#include "firmware/protocol/codec.hpp"
+
+#include <cstring>
+
+#include "firmware/protocol/can_frame.hpp"
+#include "firmware/protocol/signal_codec.hpp"
+
+namespace auv::can {
+namespace {
+
+// Packs the fixed part of d from values[] (in table order). Zeroes the fixed bytes first.
+std::size_t pack_fixed(const MessageDef& d, const double* values, std::uint8_t* buf,
+                       std::size_t cap) {
+  if (cap < d.fixed_bytes) return 0;
+  std::memset(buf, 0, d.fixed_bytes);
+  for (std::uint8_t i = 0; i < d.signal_count; ++i) {
+    if (!encode_signal(d.signals[i], values[i], buf, d.fixed_bytes)) return 0;
+  }
+  return d.fixed_bytes;
+}
+
+// Padding allowance: a transfer's last frame is padded to a valid CAN FD length, so a
+// payload may carry up to one frame of trailing bytes beyond what the message needs.
+UnpackResult check_size(std::size_t n, std::size_t need) {
+  if (n < need) return UnpackResult::kTruncated;
+  if (n - need >= kFdMaxLen) return UnpackResult::kMalformed;
+  return UnpackResult::kOk;
+}
+
+UnpackResult unpack_fixed(const MessageDef& d, const std::uint8_t* buf, std::size_t n,
+                          double* values, bool exact_size) {
+  if (exact_size) {
+    const UnpackResult r = check_size(n, d.fixed_bytes);
+    if (r != UnpackResult::kOk) return r;
+  } else if (n < d.fixed_bytes) {
+    return UnpackResult::kTruncated;
+  }
+  for (std::uint8_t i = 0; i < d.signal_count; ++i) {
+    if (!decode_signal(d.signals[i], buf, d.fixed_bytes, &values[i]))
+      return UnpackResult::kOutOfRange;
+  }
+  return UnpackResult::kOk;
+}
+
+double d(real_t v) {
+  return static_cast<double>(v);
+}
+real_t r(double v) {
+  return static_cast<real_t>(v);
+}
+time_us us(double v) {
+  return static_cast<time_us>(v);
+}
+
+std::size_t pack_stamped_vec(MessageKind k, time_us stamp, const Vec5& v, std::uint8_t* buf,
+                             std::size_t cap) {
+  const double values[6] = {
+      static_cast<double>(stamp), d(v[0]), d(v[1]), d(v[2]), d(v[3]), d(v[4])};
+  return pack_fixed(message_def(k), values, buf, cap);
+}
+
+UnpackResult unpack_stamped_vec(MessageKind k, const std::uint8_t* buf, std::size_t n,
+                                time_us* stamp, Vec5* v) {
+  double values[6];
+  const UnpackResult res = unpack_fixed(message_def(k), buf, n, values, true);
+  if (res != UnpackResult::kOk) return res;
+  *stamp = us(values[0]);
+  for (int a = 0; a < 5; ++a) (*v)[a] = r(values[a + 1]);
+  return res;
+}
+
+}  // namespace
+
+std::size_t pack(const TimeSync& m, std::uint8_t* buf, std::size_t cap) {
+  const double v[3] = {static_cast<double>(m.time), static_cast<double>(m.sequence),
+                       static_cast<double>(m.flags)};
+  return pack_fixed(message_def(MessageKind::kTimeSync), v, buf, cap);
+}
+
+UnpackResult unpack(const std::uint8_t* buf, std::size_t n, TimeSync* out) {
+  double v[3];
+  const UnpackResult res = unpack_fixed(message_def(MessageKind::kTimeSync), buf, n, v, true);
+  if (res != UnpackResult::kOk) return res;
+  out->time = us(v[0]);
+  out->sequence = static_cast<std::uint32_t>(v[1]);
+  out->flags = static_cast<std::uint8_t>(v[2]);
+  return res;
+}
+
+std::size_t pack(const LeaderReference& m, std::uint8_t* buf, std::size_t cap) {
+  const HelixParams& h = m.helix;
+  const double v[6] = {d(h.radius),   d(h.angular_rate), d(h.climb_rate),
+                       d(h.x_centre), d(h.y_centre),     d(h.z0)};
+  return pack_fixed(message_def(MessageKind::kLeaderReference), v, buf, cap);
+}
+
+UnpackResult unpack(const std::uint8_t* buf, std::size_t n, LeaderReference* out) {
+  double v[6];
+  const UnpackResult res =
+      unpack_fixed(message_def(MessageKind::kLeaderReference), buf, n, v, true);
+  if (res != UnpackResult::kOk) return res;
+  out->helix = HelixParams{r(v[0]), r(v[1]), r(v[2]), r(v[3]), r(v[4]), r(v[5])};
+  return res;
+}
+
+std::size_t pack(const ModeCommand& m, std::uint8_t* buf, std::size_t cap) {
+  const double v[2] = {static_cast<double>(m.mode), static_cast<double>(m.scheme)};
+  return pack_fixed(message_def(MessageKind::kModeCommand), v, buf, cap);
+}
+
+UnpackResult unpack(const std::uint8_t* buf, std::size_t n, ModeCommand* out) {
+  double v[2];
+  const UnpackResult res = unpack_fixed(message_def(MessageKind::kModeCommand), buf, n, v, true);
+  if (res != UnpackResult::kOk) return res;
+  out->mode = static_cast<VehicleMode>(static_cast<std::uint8_t>(v[0]));
+  out->scheme = static_cast<std::uint8_t>(v[1]);
+  return res;
+}
+
+std::size_t pack(const ParameterCommand& m, std::uint8_t* buf, std::size_t cap) {
+  const double v[2] = {static_cast<double>(m.id), m.value};
+  return pack_fixed(message_def(MessageKind::kParameterCommand), v, buf, cap);
+}
+
+UnpackResult unpack(const std::uint8_t* buf, std::size_t n, ParameterCommand* out) {
+  double v[2];
+  const UnpackResult res =
+      unpack_fixed(message_def(MessageKind::kParameterCommand), buf, n, v, true);
+  if (res != UnpackResult::kOk) return res;
+  out->id = static_cast<ParameterId>(static_cast<std::uint8_t>(v[0]));
+  out->value = v[1];
+  return res;
+}
+
+std::size_t pack(const NavPose& m, std::uint8_t* buf, std::size_t cap) {
+  return pack_stamped_vec(MessageKind::kNavPose, m.stamp, m.eta, buf, cap);
+}
+UnpackResult unpack(const std::uint8_t* buf, std::size_t n, NavPose* out) {
+  return unpack_stamped_vec(MessageKind::kNavPose, buf, n, &out->stamp, &out->eta);
+}
+std::size_t pack(const NavVelocity& m, std::uint8_t* buf, std::size_t cap) {
+  return pack_stamped_vec(MessageKind::kNavVelocity, m.stamp, m.nu, buf, cap);
+}
+UnpackResult unpack(const std::uint8_t* buf, std::size_t n, NavVelocity* out) {
+  return unpack_stamped_vec(MessageKind::kNavVelocity, buf, n, &out->stamp, &out->nu);
+}
+std::size_t pack(const ForceCommand& m, std::uint8_t* buf, std::size_t cap) {
+  return pack_stamped_vec(MessageKind::kForceCommand, m.stamp, m.tau, buf, cap);
+}
+UnpackResult unpack(const std::uint8_t* buf, std::size_t n, ForceCommand* out) {
+  return unpack_stamped_vec(MessageKind::kForceCommand, buf, n, &out->stamp, &out->tau);
+}
+
+namespace {
+std::uint32_t stage_field(double us_value) {
+  return static_cast<std::uint32_t>(us_value);
+}
+double stage_value(std::uint32_t v) {
+  // Saturate to the field's range, rounded down to its 4 us resolution.
+  const double x = v > kStageMaxUs ? kStageMaxUs : static_cast<double>(v);
+  return static_cast<double>(static_cast<std::uint32_t>(x / kStageLsbUs)) * kStageLsbUs;
+}
+}  // namespace
+
+std::size_t pack(const ControllerStatusMsg& m, std::uint8_t* buf, std::size_t cap) {
+  const double v[19] = {
+      static_cast<double>(m.stamp),           static_cast<double>(m.mode),
+      static_cast<double>(m.scheme),          static_cast<double>(m.ctrl_status),
+      static_cast<double>(m.solver_status),   static_cast<double>(m.iterations),
+      static_cast<double>(m.deadline_misses), static_cast<double>(m.frames_dropped),
+      static_cast<double>(m.nav_rx),          static_cast<double>(m.traj_rx),
+      stage_value(m.decode.min_us),           stage_value(m.decode.max_us),
+      stage_value(m.decode.mean_us),          stage_value(m.control.min_us),
+      stage_value(m.control.max_us),          stage_value(m.control.mean_us),
+      stage_value(m.publish.min_us),          stage_value(m.publish.max_us),
+      stage_value(m.publish.mean_us)};
+  return pack_fixed(message_def(MessageKind::kControllerStatus), v, buf, cap);
+}
+
+UnpackResult unpack(const std::uint8_t* buf, std::size_t n, ControllerStatusMsg* out) {
+  double v[19];
+  const UnpackResult res =
+      unpack_fixed(message_def(MessageKind::kControllerStatus), buf, n, v, true);
+  if (res != UnpackResult::kOk) return res;
+  out->stamp = us(v[0]);
+  out->mode = static_cast<VehicleMode>(static_cast<std::uint8_t>(v[1]));
+  out->scheme = static_cast<std::uint8_t>(v[2]);
+  out->ctrl_status = static_cast<std::uint8_t>(v[3]);
+  out->solver_status = static_cast<std::uint8_t>(v[4]);
+  out->iterations = static_cast<std::uint16_t>(v[5]);
+  out->deadline_misses = static_cast<std::uint16_t>(v[6]);
+  out->frames_dropped = static_cast<std::uint32_t>(v[7]);
+  out->nav_rx = static_cast<std::uint32_t>(v[8]);
+  out->traj_rx = static_cast<std::uint32_t>(v[9]);
+  StageTiming* st[3] = {&out->decode, &out->control, &out->publish};
+  for (int s = 0; s < 3; ++s) {
+    st[s]->min_us = stage_field(v[10 + 3 * s]);
+    st[s]->max_us = stage_field(v[11 + 3 * s]);
+    st[s]->mean_us = stage_field(v[12 + 3 * s]);
+  }
+  return res;
+}
+
+std::size_t pack(const TrajectoryBroadcast& m, std::uint8_t* buf, std::size_t cap) {
+  const MessageDef& def = message_def(MessageKind::kTrajectory);
+  if (m.length == 0 || m.length > def.group_max) return 0;
+  const std::size_t total = def.fixed_bytes + static_cast<std::size_t>(m.length) * def.group_bytes;
+  if (cap < total) return 0;
+  const double head[4] = {static_cast<double>(m.vehicle_index), static_cast<double>(m.length),
+                          static_cast<double>(m.stamp), static_cast<double>(m.period)};
+  if (pack_fixed(def, head, buf, cap) == 0) return 0;
+  std::memset(buf + def.fixed_bytes, 0, total - def.fixed_bytes);
+  for (std::uint8_t k = 0; k < m.length; ++k) {
+    const std::size_t base = (def.fixed_bytes + static_cast<std::size_t>(k) * def.group_bytes) * 8;
+    for (std::uint8_t s = 0; s < def.group_count; ++s) {
+      if (!encode_signal(def.group[s], d(m.eta[k][s]), buf, total, base)) return 0;
+    }
+  }
+  return total;
+}
+
+UnpackResult unpack(const std::uint8_t* buf, std::size_t n, TrajectoryBroadcast* out) {
+  const MessageDef& def = message_def(MessageKind::kTrajectory);
+  double head[4];
+  // The header's length field is range-checked by the catalogue (1 .. kMaxHorizon + 1) and
+  // then checked against the bytes actually received: it is never trusted on its own.
+  const UnpackResult hr = unpack_fixed(def, buf, n, head, false);
+  if (hr != UnpackResult::kOk) return hr;
+  const auto length = static_cast<std::uint8_t>(head[def.count_signal]);
+  const std::size_t need = def.fixed_bytes + static_cast<std::size_t>(length) * def.group_bytes;
+  const UnpackResult sr = check_size(n, need);
+  if (sr != UnpackResult::kOk) return sr;
+  for (std::uint8_t k = 0; k < length; ++k) {
+    const std::size_t base = (def.fixed_bytes + static_cast<std::size_t>(k) * def.group_bytes) * 8;
+    for (std::uint8_t s = 0; s < def.group_count; ++s) {
+      double v = 0;
+      if (!decode_signal(def.group[s], buf, need, &v, base)) return UnpackResult::kOutOfRange;
+      out->eta[k][s] = r(v);
+    }
+  }
+  out->vehicle_index = static_cast<std::uint8_t>(head[0]);
+  out->length = length;
+  out->stamp = us(head[2]);
+  out->period = us(head[3]);
+  return UnpackResult::kOk;
+}
+
+}  // namespace auv::can

@@ -1,0 +1,131 @@
+// Transfers over CAN in the style of Cyphal/CAN and DroneCAN: every frame ends with a tail byte
+//   bit 7 start of transfer, bit 6 end of transfer, bit 5 toggle, bits 4..0 transfer id,
+// a transfer that does not fit one frame is split, its payload followed by a CRC-16/CCITT-FALSE
+// (big-endian, over payload and padding), the toggle starting at 1 and alternating. CAN FD
+// frames are padded with zeros to a valid FD length (before the CRC of the last frame).
+// Purely reactive: time comes from the caller, all memory is owned by the objects.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+#include "firmware/protocol/can_frame.hpp"
+#include "firmware/protocol/catalogue.hpp"
+
+namespace auv::can {
+
+inline constexpr std::uint8_t kTailStart = 0x80;
+inline constexpr std::uint8_t kTailEnd = 0x40;
+inline constexpr std::uint8_t kTailToggle = 0x20;
+inline constexpr std::uint8_t kTransferIdMask = 0x1F;
+
+// Largest transfer: the biggest payload, its CRC, and one frame of padding.
+inline constexpr std::size_t kMaxTransferBytes = kMaxPayloadBytes + 2 + kFdMaxLen;
+// Frames of the largest transfer in classic CAN (7 data bytes per frame).
+inline constexpr std::size_t kMaxFramesPerTransfer = (kMaxPayloadBytes + 2 + 6) / 7;
+
+// Splits payload[0, n) into frames[0, return) (at most max_frames). Returns 0 if it does not fit.
+std::size_t make_frames(std::uint16_t id, std::uint8_t transfer_id, FrameMode mode,
+                        const std::uint8_t* payload, std::size_t n, CanFrame* frames,
+                        std::size_t max_frames);
+
+// Why a frame or transfer was dropped. Each reason has its own counter.
+enum class DropReason : std::uint8_t {
+  kMalformed = 0,  // no tail byte, invalid length, extended id, bad toggle at start
+  kTruncated,      // transfer abandoned before its end frame, or payload too short
+  kOutOfRange,     // a signal outside its catalogue range or non-finite
+  kDuplicate,      // a repeated frame (same toggle) or a repeated transfer (same id)
+  kReordered,      // a continuation frame without its start, or of another transfer
+  kStale,          // older than the last accepted sample, or a transfer that timed out
+  kCrc,            // multi-frame CRC mismatch
+  kNoSession,      // no free reassembly slot
+  kOverflow,       // transfer longer than the largest message
+  kUnknownId,      // an 11-bit id that is not in the catalogue
+  kCount
+};
+
+constexpr const char* drop_reason_name(DropReason r) {
+  switch (r) {
+    case DropReason::kMalformed:
+      return "malformed";
+    case DropReason::kTruncated:
+      return "truncated";
+    case DropReason::kOutOfRange:
+      return "out_of_range";
+    case DropReason::kDuplicate:
+      return "duplicate";
+    case DropReason::kReordered:
+      return "reordered";
+    case DropReason::kStale:
+      return "stale";
+    case DropReason::kCrc:
+      return "crc";
+    case DropReason::kNoSession:
+      return "no_session";
+    case DropReason::kOverflow:
+      return "overflow";
+    case DropReason::kUnknownId:
+      return "unknown_id";
+    case DropReason::kCount:
+      break;
+  }
+  return "?";
+}
+
+struct DropCounters {
+  std::array<std::uint32_t, static_cast<std::size_t>(DropReason::kCount)> count{};
+  void add(DropReason r) { ++count[static_cast<std::size_t>(r)]; }
+  std::uint32_t operator[](DropReason r) const { return count[static_cast<std::size_t>(r)]; }
+  std::uint32_t total() const {
+    std::uint32_t t = 0;
+    for (std::uint32_t c : count) t += c;
+    return t;
+  }
+};
+
+// Reassembles transfers per CAN id. A completed transfer's payload (padding included, CRC
+// removed) is valid until the next call to accept().
+class Reassembler {
+ public:
+  static constexpr std::size_t kSessions = 40;
+  static constexpr std::uint64_t kTimeoutUs = 2000000;  // Cyphal's default transfer-id timeout
+
+  enum class Result : std::uint8_t { kComplete, kInProgress, kDropped };
+
+  // now_us: the caller's clock (monotonic). On kDropped, *reason says why.
+  Result accept(const CanFrame& f, std::uint64_t now_us, DropReason* reason);
+  const std::uint8_t* payload() const { return payload_; }
+  std::size_t payload_size() const { return payload_size_; }
+  void reset();
+  // Transfers abandoned (a new start frame arrived before their end) since the last call.
+  std::uint32_t take_abandoned() {
+    const std::uint32_t n = abandoned_;
+    abandoned_ = 0;
+    return n;
+  }
+
+ private:
+  struct Session {
+    bool used = false;
+    bool in_progress = false;
+    bool have_last = false;  // a transfer has completed (or is being ignored as a duplicate)
+    bool ignoring = false;   // continuation frames of a duplicate transfer are dropped
+    bool next_toggle = true;
+    std::uint8_t transfer_id = 0;
+    std::uint8_t last_transfer_id = 0;
+    std::uint16_t id = 0;
+    std::uint16_t size = 0;
+    std::uint64_t start_us = 0;
+    std::uint64_t last_us = 0;  // last activity, for eviction and the duplicate window
+    std::array<std::uint8_t, kMaxTransferBytes> buf{};
+  };
+  Session* session_for(std::uint16_t id, std::uint64_t now_us);
+
+  std::array<Session, kSessions> sessions_{};
+  const std::uint8_t* payload_ = nullptr;
+  std::size_t payload_size_ = 0;
+  std::uint32_t abandoned_ = 0;
+};
+
+}  // namespace auv::can

@@ -1,0 +1,64 @@
+// Userspace CAN bus between processes on one host, for kernels without CAN (AF_CAN fails with
+// EAFNOSUPPORT, no vcan): a hub process (tools/can_hub, `auv_canhub NAME`) listens on the
+// abstract UNIX SOCK_SEQPACKET address "\0auv_canbus.NAME"; every client connects to it. A
+// frame a client sends is relayed to every other client in the order the hub received it
+// (one total order, like a CAN bus), never back to the sender. Each packet is one WireFrame.
+// The hub keeps a FIFO per client and never blocks on a slow client; receive filters are
+// applied on the client side. Deadlines are CLOCK_MONOTONIC microseconds.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include "hal/can_bus.hpp"
+
+namespace auv::hal {
+
+struct WireFrame {
+  std::uint32_t magic;  // kWireMagic
+  std::uint32_t id;
+  std::uint8_t len;
+  std::uint8_t flags;  // bit 0 FD, bit 1 BRS, bit 2 extended id
+  std::uint8_t reserved[2];
+  std::uint8_t data[64];
+};
+inline constexpr std::uint32_t kWireMagic = 0x43565541;  // "AUVC"
+
+std::string hub_address(const std::string& name);  // the abstract socket name (leading NUL)
+WireFrame to_wire(const can::CanFrame& f);
+// False for a packet that is not a well-formed WireFrame (wrong size, magic, length).
+bool from_wire(const void* packet, std::size_t size, can::CanFrame* f);
+
+class HubBus {
+ public:
+  HubBus() = default;
+  ~HubBus();
+  HubBus(const HubBus&) = delete;
+  HubBus& operator=(const HubBus&) = delete;
+
+  // Connects to the hub of bus `name`, retrying until connect_deadline_us (the hub may still
+  // be starting).
+  bool open(const std::string& name, std::uint64_t connect_deadline_us = 0);
+  void close();
+  const std::string& error() const { return error_; }
+
+  SendResult send(const can::CanFrame& f, std::uint64_t deadline_us);
+  RecvResult receive(can::CanFrame* f, std::uint64_t deadline_us);
+  bool set_filters(const CanFilter* filters, std::size_t n);
+  BusStats stats() const { return stats_; }
+  int fd() const { return fd_; }
+
+ private:
+  int fd_ = -1;
+  CanFilter filters_[16]{};
+  std::size_t filter_count_ = 0;
+  BusStats stats_{};
+  std::string error_;
+};
+
+// The hub itself (runs until *stop becomes true or, with exit_when_empty, until every client
+// that connected has gone). Returns 0, or 1 with a message on stderr if it cannot listen.
+int run_hub(const std::string& name, const volatile bool* stop, bool exit_when_empty);
+
+}  // namespace auv::hal

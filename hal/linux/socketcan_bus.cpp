@@ -1,0 +1,189 @@
+#include "hal/linux/socketcan_bus.hpp"
+
+#include <errno.h>
+#include <linux/can.h>
+#include <linux/can/raw.h>
+#include <net/if.h>
+#include <poll.h>
+#include <string.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <sys/time.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <vector>
+
+#include "hal/linux/linux_clock.hpp"
+
+namespace auv::hal {
+namespace {
+
+int remaining_ms(std::uint64_t deadline_us) {
+  const std::uint64_t now = MonotonicClock{}.now_us();
+  if (deadline_us <= now) return 0;
+  return static_cast<int>((deadline_us - now + 999) / 1000);
+}
+
+}  // namespace
+
+SocketCanBus::~SocketCanBus() {
+  close();
+}
+
+void SocketCanBus::close() {
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+}
+
+bool SocketCanBus::open(const std::string& ifname, bool fd_frames) {
+  close();
+  fd_frames_ = fd_frames;
+  fd_ = ::socket(PF_CAN, SOCK_RAW | SOCK_CLOEXEC, CAN_RAW);
+  if (fd_ < 0) {
+    error_ = std::string("socket(PF_CAN): ") + strerror(errno);
+    return false;
+  }
+  const int on = 1;
+  if (fd_frames && setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &on, sizeof on) != 0) {
+    error_ = std::string("CAN_RAW_FD_FRAMES: ") + strerror(errno);
+    close();
+    return false;
+  }
+  if (setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMP, &on, sizeof on) != 0 ||
+      setsockopt(fd_, SOL_SOCKET, SO_RXQ_OVFL, &on, sizeof on) != 0) {
+    error_ = std::string("SO_TIMESTAMP/SO_RXQ_OVFL: ") + strerror(errno);
+    close();
+    return false;
+  }
+  ifreq ifr{};
+  if (ifname.size() >= IFNAMSIZ) {
+    error_ = "interface name too long: " + ifname;
+    close();
+    return false;
+  }
+  std::strncpy(ifr.ifr_name, ifname.c_str(), IFNAMSIZ - 1);
+  if (ioctl(fd_, SIOCGIFINDEX, &ifr) != 0) {
+    error_ = "interface " + ifname + ": " + strerror(errno);
+    close();
+    return false;
+  }
+  sockaddr_can addr{};
+  addr.can_family = AF_CAN;
+  addr.can_ifindex = ifr.ifr_ifindex;
+  if (bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
+    error_ = "bind " + ifname + ": " + strerror(errno);
+    close();
+    return false;
+  }
+  return true;
+}
+
+SendResult SocketCanBus::send(const can::CanFrame& f, std::uint64_t deadline_us) {
+  if (fd_ < 0 || (f.fd && !fd_frames_) || (f.fd ? !can::valid_fd_length(f.len) : f.len > 8)) {
+    ++stats_.tx_error;
+    return SendResult::kError;
+  }
+  canfd_frame out{};
+  out.can_id = f.id & (f.extended ? CAN_EFF_MASK : CAN_SFF_MASK);
+  if (f.extended) out.can_id |= CAN_EFF_FLAG;
+  out.len = f.len;
+  if (f.fd && f.brs) out.flags = CANFD_BRS;
+  std::memcpy(out.data, f.data.data(), f.len);
+  const std::size_t size = f.fd ? CANFD_MTU : CAN_MTU;
+  for (;;) {
+    const ssize_t n = ::send(fd_, &out, size, MSG_DONTWAIT);
+    if (n == static_cast<ssize_t>(size)) {
+      ++stats_.tx;
+      return SendResult::kSent;
+    }
+    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == ENOBUFS)) {
+      // TX queue full: wait for room until the deadline.
+      const int ms = remaining_ms(deadline_us);
+      if (ms == 0) {
+        ++stats_.tx_timeout;
+        return SendResult::kTimeout;
+      }
+      pollfd p{fd_, POLLOUT, 0};
+      ::poll(&p, 1, ms < 1 ? 1 : ms);
+      continue;
+    }
+    if (n < 0 && errno == EINTR) continue;
+    ++stats_.tx_error;
+    return SendResult::kError;
+  }
+}
+
+RecvResult SocketCanBus::receive(can::CanFrame* f, std::uint64_t deadline_us) {
+  if (fd_ < 0) return RecvResult::kError;
+  for (;;) {
+    canfd_frame in{};
+    iovec iov{&in, sizeof in};
+    alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timeval)) + CMSG_SPACE(sizeof(std::uint32_t))];
+    msghdr msg{};
+    msg.msg_iov = &iov;
+    msg.msg_iovlen = 1;
+    msg.msg_control = control;
+    msg.msg_controllen = sizeof control;
+    const ssize_t n = ::recvmsg(fd_, &msg, MSG_DONTWAIT);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      if (errno != EAGAIN && errno != EWOULDBLOCK) {
+        ++stats_.rx_error;
+        return RecvResult::kError;
+      }
+      const int ms = remaining_ms(deadline_us);
+      if (ms == 0) return RecvResult::kTimeout;
+      pollfd p{fd_, POLLIN, 0};
+      ::poll(&p, 1, ms);
+      continue;
+    }
+    // The frame kind comes from the read size: CAN_MTU classic, CANFD_MTU FD.
+    if (n != static_cast<ssize_t>(CAN_MTU) && n != static_cast<ssize_t>(CANFD_MTU)) {
+      ++stats_.rx_error;
+      continue;
+    }
+    *f = can::CanFrame{};
+    f->fd = n == static_cast<ssize_t>(CANFD_MTU);
+    f->extended = (in.can_id & CAN_EFF_FLAG) != 0;
+    f->id = in.can_id & (f->extended ? CAN_EFF_MASK : CAN_SFF_MASK);
+    if ((in.can_id & (CAN_RTR_FLAG | CAN_ERR_FLAG)) != 0) f->extended = true;  // not ours
+    f->len = in.len > (f->fd ? 64 : 8) ? static_cast<std::uint8_t>(f->fd ? 64 : 8) : in.len;
+    f->brs = f->fd && (in.flags & CANFD_BRS) != 0;
+    std::memcpy(f->data.data(), in.data, f->len);
+    f->stamp_us = realtime_us();
+    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+      if (c->cmsg_level != SOL_SOCKET) continue;
+      if (c->cmsg_type == SO_TIMESTAMP) {
+        timeval tv{};
+        std::memcpy(&tv, CMSG_DATA(c), sizeof tv);
+        f->stamp_us = static_cast<std::uint64_t>(tv.tv_sec) * 1000000ull +
+                      static_cast<std::uint64_t>(tv.tv_usec);
+      } else if (c->cmsg_type == SO_RXQ_OVFL) {
+        std::uint32_t drops = 0;
+        std::memcpy(&drops, CMSG_DATA(c), sizeof drops);
+        stats_.rx_overflow += drops - last_ovfl_;  // the kernel's counter is cumulative
+        last_ovfl_ = drops;
+      }
+    }
+    ++stats_.rx;
+    return RecvResult::kFrame;
+  }
+}
+
+bool SocketCanBus::set_filters(const CanFilter* filters, std::size_t n) {
+  if (fd_ < 0) return false;
+  std::vector<can_filter> k(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    k[i].can_id = filters[i].id;
+    k[i].can_mask = filters[i].mask | CAN_EFF_FLAG | CAN_RTR_FLAG;  // standard data frames only
+  }
+  if (n == 0) {
+    can_filter all{0, 0};
+    return setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_FILTER, &all, sizeof all) == 0;
+  }
+  return setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_FILTER, k.data(),
+                    static_cast<socklen_t>(n * sizeof(can_filter))) == 0;
+}
+
+}  // namespace auv::hal

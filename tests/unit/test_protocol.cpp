@@ -1,0 +1,569 @@
+// CAN protocol (issue 6): catalogue codec round trips at the range limits, transfer framing
+// and reassembly under loss / reordering / duplication, the decoder's drop accounting, and
+// consistency of docs/auv_formation.dbc with the catalogue.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <vector>
+
+#include "firmware/protocol/bus_codec.hpp"
+#include "firmware/protocol/crc16.hpp"
+#include "firmware/protocol/signal_codec.hpp"
+#include "tests/support/no_heap.hpp"
+#include "tests/support/random.hpp"
+#include "tools/dbc/dbc_writer.hpp"
+
+using namespace auv;
+using namespace auv::can;
+
+namespace {
+
+std::vector<CanFrame> frames_of(std::size_t n, const CanFrame* f) {
+  return std::vector<CanFrame>(f, f + n);
+}
+
+TrajectoryBroadcast make_trajectory(std::uint8_t sender, std::uint8_t length, time_us stamp,
+                                    double scale) {
+  TrajectoryBroadcast b;
+  b.vehicle_index = sender;
+  b.length = length;
+  b.stamp = stamp;
+  b.period = 100000;
+  for (std::uint8_t k = 0; k < length; ++k) {
+    for (int a = 0; a < 5; ++a) {
+      const double amp = a >= 3 ? std::min(scale, kAngleMax) : scale;  // angles: +-kAngleMax
+      b.eta[k][a] = static_cast<real_t>(amp * std::sin(1.3 * k + a));
+    }
+  }
+  return b;
+}
+
+bool same(const TrajectoryBroadcast& a, const TrajectoryBroadcast& b) {
+  if (a.vehicle_index != b.vehicle_index || a.length != b.length || a.stamp != b.stamp ||
+      a.period != b.period)
+    return false;
+  for (std::uint8_t k = 0; k < a.length; ++k) {
+    if (a.eta[k] != b.eta[k]) return false;
+  }
+  return true;
+}
+
+// Feeds frames to a decoder at time now; returns the decoded messages of type t.
+std::vector<Decoded> feed(Decoder& d, const std::vector<CanFrame>& frames, std::uint64_t now) {
+  std::vector<Decoded> out;
+  for (const CanFrame& f : frames) {
+    Decoded m;
+    if (d.accept(f, now, &m)) out.push_back(m);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("CRC-16/CCITT-FALSE check value") {
+  const char* s = "123456789";
+  REQUIRE(crc16(reinterpret_cast<const std::uint8_t*>(s), 9) == 0x29B1);
+}
+
+TEST_CASE("catalogue: ids are unique over all vehicles and classify back") {
+  std::vector<unsigned> ids;
+  for (const MessageDef& d : kCatalogue) {
+    for (std::uint8_t v = 0; v < (d.per_vehicle ? kIdVehicles : 1); ++v) {
+      const unsigned id = can_id(d.kind, v);
+      REQUIRE(id <= 0x7FF);
+      for (unsigned other : ids) REQUIRE(other != id);
+      ids.push_back(id);
+      MessageKind k{};
+      std::uint8_t veh = 99;
+      REQUIRE(classify_id(id, &k, &veh));
+      REQUIRE(k == d.kind);
+      REQUIRE(veh == (d.per_vehicle ? v : 0));
+    }
+  }
+  REQUIRE(catalogue_consistent());
+}
+
+TEST_CASE("signal codec: every signal round-trips at both ends of its range and rejects beyond") {
+  for (const MessageDef& d : kCatalogue) {
+    const SignalDef* groups[2] = {d.signals, d.group};
+    const std::uint8_t counts[2] = {d.signal_count, d.group_count};
+    for (int g = 0; g < 2; ++g) {
+      for (std::uint8_t i = 0; i < counts[g]; ++i) {
+        const SignalDef& s = groups[g][i];
+        INFO(d.name << "." << s.name);
+        std::uint8_t buf[kMaxPayloadBytes] = {};
+        for (double v : {s.min, s.max, 0.5 * (s.min + s.max)}) {
+          // Integer signals hold multiples of their scale only.
+          const double x = s.type == SignalType::kFloat64
+                               ? v
+                               : std::floor((v - s.offset) / s.scale) * s.scale + s.offset;
+          double back = -1;
+          {
+            test::NoHeapScope guard;
+            REQUIRE(encode_signal(s, x, buf, sizeof buf));
+            REQUIRE(decode_signal(s, buf, sizeof buf, &back));
+          }
+          REQUIRE(back == x);
+        }
+        const double span = s.max - s.min;
+        REQUIRE_FALSE(encode_signal(s, s.max + 0.01 * span + s.scale, buf, sizeof buf));
+        REQUIRE_FALSE(encode_signal(s, s.min - 0.01 * span - s.scale, buf, sizeof buf));
+        REQUIRE_FALSE(encode_signal(s, std::numeric_limits<double>::quiet_NaN(), buf, sizeof buf));
+        // A field that would end past the buffer is refused, not written.
+        REQUIRE_FALSE(encode_signal(s, s.min, buf, (s.start_bit + s.bits) / 8 - 1));
+      }
+    }
+  }
+}
+
+TEST_CASE("every message round-trips through frames at the limits of its range, FD and classic") {
+  for (FrameMode mode : {FrameMode::kFd, FrameMode::kClassic}) {
+    INFO("mode " << (mode == FrameMode::kFd ? "FD" : "classic"));
+    for (int corner = 0; corner < 3; ++corner) {
+      // corner 0: lower limits, 1: upper limits, 2: random inside.
+      sim::Rng rng(static_cast<std::uint64_t>(7 + corner));
+      auto pick = [&](double lo, double hi) {
+        return corner == 0 ? lo : (corner == 1 ? hi : rng.uniform(lo, hi));
+      };
+      auto vec = [&](double lo, double hi) {
+        Vec5 v;
+        for (int a = 0; a < 5; ++a) v[a] = static_cast<real_t>(pick(lo, hi));
+        return v;
+      };
+      Encoder enc(mode);
+      Decoder dec;
+      std::vector<CanFrame> buf(kMaxFramesPerTransfer);
+      const auto stamp = static_cast<time_us>(pick(0, 1e12)) + (corner == 1 ? 1 : 0);
+      const std::uint64_t now = 0;
+      auto roundtrip = [&](std::size_t n) -> Decoded {
+        REQUIRE(n > 0);
+        Decoded out;
+        int completed = 0;
+        {
+          test::NoHeapScope guard;
+          for (std::size_t k = 0; k < n; ++k) {
+            Decoded m;
+            if (dec.accept(buf[k], now, &m)) {
+              out = m;
+              ++completed;
+            }
+          }
+        }
+        REQUIRE(completed == 1);
+        REQUIRE(dec.drops().total() == 0);
+        return out;
+      };
+
+      TimeSync ts;
+      ts.time = stamp;
+      ts.sequence = static_cast<std::uint32_t>(pick(0, 4294967295.0));
+      ts.flags = static_cast<std::uint8_t>(pick(0, 1));
+      std::size_t n;
+      {
+        test::NoHeapScope guard;
+        n = enc.encode(ts, buf.data(), buf.size());
+      }
+      Decoded m = roundtrip(n);
+      REQUIRE(m.type == DecodedType::kTimeSync);
+      REQUIRE(m.sync.time == ts.time);
+      REQUIRE(m.sync.sequence == ts.sequence);
+      REQUIRE(m.sync.flags == ts.flags);
+
+      LeaderReference lr;
+      lr.helix =
+          HelixParams{static_cast<real_t>(pick(0, 1e4)),    static_cast<real_t>(pick(-10, 10)),
+                      static_cast<real_t>(pick(-10, 10)),   static_cast<real_t>(pick(-1e5, 1e5)),
+                      static_cast<real_t>(pick(-1e5, 1e5)), static_cast<real_t>(pick(-1e5, 1e5))};
+      m = roundtrip(enc.encode(lr, buf.data(), buf.size()));
+      REQUIRE(m.type == DecodedType::kLeaderReference);
+      REQUIRE(std::memcmp(&m.leader.helix, &lr.helix, sizeof lr.helix) == 0);
+
+      const auto veh = static_cast<std::uint8_t>(pick(0, 15));
+      ModeCommand mc;
+      mc.mode = static_cast<VehicleMode>(static_cast<int>(pick(0, 3)));
+      mc.scheme = static_cast<std::uint8_t>(pick(0, 255));
+      m = roundtrip(enc.encode(veh, mc, buf.data(), buf.size()));
+      REQUIRE(m.type == DecodedType::kModeCommand);
+      REQUIRE(m.vehicle == veh);
+      REQUIRE(m.mode.mode == mc.mode);
+      REQUIRE(m.mode.scheme == mc.scheme);
+
+      ParameterCommand pc;
+      pc.id = static_cast<ParameterId>(static_cast<int>(pick(1, 3)));
+      pc.value = pick(-1e9, 1e9);
+      m = roundtrip(enc.encode(veh, pc, buf.data(), buf.size()));
+      REQUIRE(m.type == DecodedType::kParameterCommand);
+      REQUIRE(m.param.id == pc.id);
+      REQUIRE(m.param.value == pc.value);
+
+      NavSolution nav;
+      nav.stamp = stamp;
+      nav.eta = vec(-kPosMax, kPosMax);
+      nav.eta[3] = static_cast<real_t>(pick(-kAngleMax, kAngleMax));
+      nav.eta[4] = static_cast<real_t>(pick(-kAngleMax, kAngleMax));
+      nav.nu = vec(-kLinVelMax, kLinVelMax);
+      nav.nu[3] = static_cast<real_t>(pick(-kAngVelMax, kAngVelMax));
+      nav.nu[4] = static_cast<real_t>(pick(-kAngVelMax, kAngVelMax));
+      {
+        test::NoHeapScope guard;
+        n = enc.encode(veh, nav, buf.data(), buf.size());
+      }
+      REQUIRE(n == (mode == FrameMode::kFd ? 2u : 16u));  // 48 + 2 CRC bytes = 8 classic frames
+      m = roundtrip(n);
+      REQUIRE(m.type == DecodedType::kNav);
+      REQUIRE(m.nav.stamp == nav.stamp);
+      REQUIRE(m.nav.eta == nav.eta);  // float64 on the bus: exact
+      REQUIRE(m.nav.nu == nav.nu);
+
+      ForceCommand fc;
+      fc.stamp = stamp;
+      fc.tau = vec(-kForceMax, kForceMax);
+      m = roundtrip(enc.encode(veh, fc, buf.data(), buf.size()));
+      REQUIRE(m.type == DecodedType::kForce);
+      REQUIRE(m.force.stamp == fc.stamp);
+      REQUIRE(m.force.tau == fc.tau);
+
+      ControllerStatusMsg st;
+      st.stamp = stamp;
+      st.mode = static_cast<VehicleMode>(static_cast<int>(pick(0, 3)));
+      st.scheme = static_cast<std::uint8_t>(pick(0, 3));
+      st.ctrl_status = static_cast<std::uint8_t>(pick(0, 255));
+      st.solver_status = static_cast<std::uint8_t>(pick(0, 255));
+      st.iterations = static_cast<std::uint16_t>(pick(0, 65535));
+      st.deadline_misses = static_cast<std::uint16_t>(pick(0, 65535));
+      st.frames_dropped = static_cast<std::uint32_t>(pick(0, 4294967295.0));
+      st.nav_rx = static_cast<std::uint32_t>(pick(0, 4294967295.0));
+      st.traj_rx = static_cast<std::uint32_t>(pick(0, 4294967295.0));
+      // Stage times are multiples of the 4 us field resolution here, so they survive exactly.
+      auto stage = [&] { return 4u * static_cast<std::uint32_t>(pick(0, 65535)); };
+      st.decode = {stage(), stage(), stage()};
+      st.control = {stage(), stage(), stage()};
+      st.publish = {stage(), stage(), stage()};
+      m = roundtrip(enc.encode(veh, st, buf.data(), buf.size()));
+      REQUIRE(m.type == DecodedType::kStatus);
+      REQUIRE(m.status.stamp == st.stamp);
+      REQUIRE(m.status.mode == st.mode);
+      REQUIRE(m.status.iterations == st.iterations);
+      REQUIRE(m.status.deadline_misses == st.deadline_misses);
+      REQUIRE(m.status.frames_dropped == st.frames_dropped);
+      REQUIRE(m.status.traj_rx == st.traj_rx);
+      REQUIRE(m.status.control.max_us == st.control.max_us);
+      REQUIRE(m.status.publish.mean_us == st.publish.mean_us);
+      REQUIRE(m.status.decode.min_us == st.decode.min_us);
+
+      const auto len =
+          static_cast<std::uint8_t>(corner == 0 ? 1 : (corner == 1 ? kMaxHorizon + 1 : 11));
+      TrajectoryBroadcast tb = make_trajectory(veh, len, stamp, corner == 1 ? kPosMax : 30.0);
+      if (corner == 1)
+        tb.eta[0] << R(kPosMax), R(-kPosMax), R(kPosMax), R(kAngleMax), R(-kAngleMax);
+      {
+        test::NoHeapScope guard;
+        n = enc.encode(tb, buf.data(), buf.size());
+      }
+      const std::size_t bytes = 14 + 40u * len + 2;
+      REQUIRE(n == (mode == FrameMode::kFd ? (bytes + 62) / 63 : (bytes + 6) / 7));
+      m = roundtrip(n);
+      REQUIRE(m.type == DecodedType::kTrajectory);
+      REQUIRE(same(m.trajectory, tb));
+    }
+  }
+}
+
+TEST_CASE("pack refuses values outside the catalogue range: nothing is sent") {
+  Encoder enc;
+  CanFrame f[4];
+  NavSolution nav;
+  nav.eta[0] = R(kPosMax) * R(1.5);
+  REQUIRE(enc.encode(0, nav, f, 4) == 0);
+  nav.eta[0] = std::numeric_limits<real_t>::quiet_NaN();
+  REQUIRE(enc.encode(0, nav, f, 4) == 0);
+  TrajectoryBroadcast tb = make_trajectory(1, 3, 0, 1.0);
+  tb.length = static_cast<std::uint8_t>(kMaxHorizon + 2);
+  CanFrame many[kMaxFramesPerTransfer];
+  REQUIRE(enc.encode(tb, many, kMaxFramesPerTransfer) == 0);
+  REQUIRE(enc.encode(0, ForceCommand{}, f, 0) == 0);  // no room
+}
+
+TEST_CASE("multi-frame reassembly: loss, reordering and duplication of frames") {
+  for (FrameMode mode : {FrameMode::kFd, FrameMode::kClassic}) {
+    Encoder enc(mode);
+    CanFrame raw[kMaxFramesPerTransfer];
+    const TrajectoryBroadcast a = make_trajectory(2, 11, 1000, 20.0);
+    const TrajectoryBroadcast b = make_trajectory(2, 11, 2000, 21.0);
+    const TrajectoryBroadcast c = make_trajectory(2, 11, 3000, 22.0);
+    const auto fa = frames_of(enc.encode(a, raw, kMaxFramesPerTransfer), raw);
+    const auto fb = frames_of(enc.encode(b, raw, kMaxFramesPerTransfer), raw);
+    const auto fc = frames_of(enc.encode(c, raw, kMaxFramesPerTransfer), raw);
+    REQUIRE(fa.size() >= 3);
+
+    SECTION("a lost middle frame: the transfer is dropped and counted, the next one decodes") {
+      Decoder d;
+      std::vector<CanFrame> lossy = fa;
+      lossy.erase(lossy.begin() + 1);
+      auto got = feed(d, lossy, 0);
+      REQUIRE(got.empty());
+      REQUIRE(d.drops().total() >= 1);
+      got = feed(d, fb, 0);
+      REQUIRE(got.size() == 1);
+      REQUIRE(same(got[0].trajectory, b));
+      // The loss of a's end is counted when b starts (truncated), or as a toggle error.
+      REQUIRE(d.drops()[DropReason::kTruncated] + d.drops()[DropReason::kDuplicate] +
+                  d.drops()[DropReason::kReordered] >=
+              1);
+    }
+    SECTION("a lost last frame: counted as truncated when the next transfer starts") {
+      Decoder d;
+      std::vector<CanFrame> lossy(fa.begin(), fa.end() - 1);
+      REQUIRE(feed(d, lossy, 0).empty());
+      const auto got = feed(d, fb, 0);
+      REQUIRE(got.size() == 1);
+      REQUIRE(same(got[0].trajectory, b));
+      REQUIRE(d.drops()[DropReason::kTruncated] == 1);
+    }
+    SECTION("a duplicated frame is dropped and counted; the transfer still completes") {
+      Decoder d;
+      std::vector<CanFrame> dup = fa;
+      dup.insert(dup.begin() + 2, fa[1]);
+      const auto got = feed(d, dup, 0);
+      REQUIRE(got.size() == 1);
+      REQUIRE(same(got[0].trajectory, a));
+      REQUIRE(d.drops()[DropReason::kDuplicate] == 1);
+    }
+    SECTION("a whole transfer repeated is a duplicate, dropped and counted once per frame") {
+      Decoder d;
+      std::vector<CanFrame> twice = fa;
+      twice.insert(twice.end(), fa.begin(), fa.end());
+      const auto got = feed(d, twice, 0);
+      REQUIRE(got.size() == 1);
+      REQUIRE(d.drops()[DropReason::kDuplicate] == fa.size());
+      REQUIRE(feed(d, fb, 0).size() == 1);
+    }
+    SECTION("reordered frames never yield a corrupted message") {
+      // Every adjacent swap and a rotation: either dropped (and counted) or, impossible here,
+      // decoded equal to the original. The CRC catches what the toggle bit cannot.
+      for (std::size_t k = 0; k + 1 < fa.size(); ++k) {
+        Decoder d;
+        std::vector<CanFrame> swapped = fa;
+        std::swap(swapped[k], swapped[k + 1]);
+        const auto got = feed(d, swapped, 0);
+        for (const Decoded& m : got) REQUIRE(same(m.trajectory, a));
+        REQUIRE(got.empty());
+        REQUIRE(d.drops().total() >= 1);
+        const auto next = feed(d, fc, 0);
+        REQUIRE(next.size() == 1);
+        REQUIRE(same(next[0].trajectory, c));
+      }
+    }
+    SECTION("interleaved transfers of different senders reassemble independently") {
+      Decoder d;
+      const TrajectoryBroadcast other = make_trajectory(5, 11, 1500, 9.0);
+      const auto fo = frames_of(enc.encode(other, raw, kMaxFramesPerTransfer), raw);
+      std::vector<CanFrame> mixed;
+      for (std::size_t k = 0; k < std::max(fa.size(), fo.size()); ++k) {
+        if (k < fa.size()) mixed.push_back(fa[k]);
+        if (k < fo.size()) mixed.push_back(fo[k]);
+      }
+      const auto got = feed(d, mixed, 0);
+      REQUIRE(got.size() == 2);
+      REQUIRE(d.drops().total() == 0);
+    }
+    SECTION("a corrupted byte fails the CRC") {
+      Decoder d;
+      std::vector<CanFrame> bad = fa;
+      bad[1].data[3] ^= 0x10;
+      REQUIRE(feed(d, bad, 0).empty());
+      REQUIRE(d.drops()[DropReason::kCrc] == 1);
+    }
+  }
+}
+
+TEST_CASE("decoder: malformed, truncated, out-of-range and stale frames are counted and dropped") {
+  Encoder enc;
+  CanFrame f[kMaxFramesPerTransfer];
+  Decoder d;
+  Decoded m;
+  ForceCommand fc;
+  fc.stamp = 5000;
+  fc.tau << 1, 2, 3, 4, 5;
+  REQUIRE(enc.encode(3, fc, f, 1) == 1);
+  const CanFrame good = f[0];
+
+  CanFrame x = good;
+  x.len = 0;  // no tail byte
+  REQUIRE_FALSE(d.accept(x, 0, &m));
+  REQUIRE(d.drops()[DropReason::kMalformed] == 1);
+  x = good;
+  x.len = 50;  // not a valid FD length
+  REQUIRE_FALSE(d.accept(x, 0, &m));
+  REQUIRE(d.drops()[DropReason::kMalformed] == 2);
+  x = good;
+  x.fd = false;  // classic frame longer than 8 bytes
+  REQUIRE_FALSE(d.accept(x, 0, &m));
+  REQUIRE(d.drops()[DropReason::kMalformed] == 3);
+  x = good;
+  x.id = 0x7F0;  // not ours
+  REQUIRE_FALSE(d.accept(x, 0, &m));
+  REQUIRE(d.drops()[DropReason::kUnknownId] == 1);
+
+  // Truncated: a single-frame force command cut to 32 bytes (tail moved to the new end).
+  x = good;
+  x.len = 32;
+  x.data[31] = good.data[63];
+  REQUIRE_FALSE(d.accept(x, 0, &m));
+  REQUIRE(d.drops()[DropReason::kTruncated] == 1);
+
+  // Out of range: X = NaN, then X = 2 kForceMax, written straight into the frame.
+  std::uint8_t bump = 1;  // fresh transfer ids, so that these are not duplicates
+  for (double bad : {std::numeric_limits<double>::quiet_NaN(), 2 * kForceMax}) {
+    x = good;
+    std::memcpy(&x.data[8], &bad, 8);
+    x.data[63] = static_cast<std::uint8_t>((x.data[63] & 0xE0) | ((x.data[63] + bump++) & 0x1F));
+    REQUIRE_FALSE(d.accept(x, 0, &m));
+  }
+  REQUIRE(d.drops()[DropReason::kOutOfRange] == 2);
+
+  REQUIRE(d.accept(good, 0, &m));
+  REQUIRE(m.force.tau == fc.tau);
+  // The same frame again: duplicate transfer id.
+  REQUIRE_FALSE(d.accept(good, 0, &m));
+  REQUIRE(d.drops()[DropReason::kDuplicate] == 1);
+  // An older sample with a fresh transfer id: stale.
+  ForceCommand old = fc;
+  old.stamp = 4000;
+  REQUIRE(enc.encode(3, old, f, 1) == 1);
+  REQUIRE_FALSE(d.accept(f[0], 0, &m));
+  REQUIRE(d.drops()[DropReason::kStale] == 1);
+  // Older than max_age before now: stale too.
+  ForceCommand late = fc;
+  late.stamp = 6000;
+  REQUIRE(enc.encode(3, late, f, 1) == 1);
+  REQUIRE_FALSE(d.accept(f[0], 6000 + 1000000 + 1, &m));
+  REQUIRE(d.drops()[DropReason::kStale] == 2);
+}
+
+TEST_CASE(
+    "decoder: a trajectory whose length field lies is truncated or malformed, never read past") {
+  Encoder enc;
+  CanFrame f[kMaxFramesPerTransfer];
+  const TrajectoryBroadcast tb = make_trajectory(1, 3, 100, 5.0);  // 14 + 120 bytes
+  // Build the payload by hand with length = 21 but only 3 samples present.
+  std::uint8_t payload[kMaxPayloadBytes] = {};
+  const std::size_t n = pack(tb, payload, sizeof payload);
+  REQUIRE(n == 134);
+  payload[1] = static_cast<std::uint8_t>(kMaxHorizon + 1);
+  CanFrame frames[kMaxFramesPerTransfer];
+  const std::size_t count = make_frames(can_id(MessageKind::kTrajectory, 1), 0, FrameMode::kFd,
+                                        payload, n, frames, kMaxFramesPerTransfer);
+  Decoder d;
+  REQUIRE(feed(d, frames_of(count, frames), 0).empty());
+  REQUIRE(d.drops()[DropReason::kTruncated] == 1);
+  // And a length of 1 with 3 samples present: more than one frame of surplus bytes.
+  payload[1] = 1;
+  const std::size_t count2 = make_frames(can_id(MessageKind::kTrajectory, 1), 1, FrameMode::kFd,
+                                         payload, n, frames, kMaxFramesPerTransfer);
+  REQUIRE(feed(d, frames_of(count2, frames), 0).empty());
+  REQUIRE(d.drops()[DropReason::kMalformed] == 1);
+  // Sender field disagreeing with the id's vehicle field.
+  TrajectoryBroadcast liar = tb;
+  liar.vehicle_index = 4;
+  const std::size_t n3 = pack(liar, payload, sizeof payload);
+  const std::size_t count3 = make_frames(can_id(MessageKind::kTrajectory, 1), 2, FrameMode::kFd,
+                                         payload, n3, frames, kMaxFramesPerTransfer);
+  REQUIRE(feed(d, frames_of(count3, frames), 0).empty());
+  REQUIRE(d.drops()[DropReason::kMalformed] == 2);
+  (void)enc;
+  (void)f;
+}
+
+TEST_CASE("decoder: random garbage frames are all accounted for and never crash") {
+  // Every frame ends as accepted, ignored, in progress or counted; run under ASan in CI to
+  // show no out-of-bounds read. The bound on in-progress frames is the number of multi-frame
+  // starts, which we cannot know; we check the cheaper invariant drops <= frames.
+  sim::Rng rng(99);
+  Decoder d;
+  const int n = 200000;
+  for (int k = 0; k < n; ++k) {
+    CanFrame f;
+    const std::uint32_t r = static_cast<std::uint32_t>(rng.next());
+    f.id = (r % 3 == 0) ? (0x100 + (r >> 8) % 0x140) : (r >> 4) & 0x7FF;
+    f.fd = (r & 1) != 0;
+    f.len = static_cast<std::uint8_t>(rng.next() % 70);
+    for (auto& b : f.data) b = static_cast<std::uint8_t>(rng.next());
+    Decoded m;
+    {
+      test::NoHeapScope guard;
+      d.accept(f, static_cast<std::uint64_t>(k) * 100, &m);
+    }
+  }
+  REQUIRE(d.drops().total() + d.accepted() + d.ignored() <= static_cast<std::uint32_t>(n));
+  REQUIRE(d.drops().total() > static_cast<std::uint32_t>(n) / 2);
+}
+
+TEST_CASE("docs/auv_formation.dbc is exactly what the catalogue generates") {
+  std::ifstream in(std::string(AUV_SOURCE_DIR) + "/docs/auv_formation.dbc", std::ios::binary);
+  REQUIRE(in.good());
+  std::stringstream ss;
+  ss << in.rdbuf();
+  // If this fails: build/tools/auv_dbc_gen docs/auv_formation.dbc and commit the result.
+  REQUIRE(ss.str() == generate_dbc());
+}
+
+TEST_CASE("the DBC's signal descriptions decode our frames to the packed values") {
+  // An independent reading of the DBC text (start|len@1+/-, factor, offset, SIG_VALTYPE_)
+  // applied to a frame our encoder produced must give back the physical values.
+  const std::string dbc = generate_dbc();
+  Encoder enc;
+  CanFrame f[2];
+  ControllerStatusMsg st;
+  st.stamp = 123456789;
+  st.mode = VehicleMode::kFallback;
+  st.iterations = 17;
+  st.control = {8, 400, 96};
+  REQUIRE(enc.encode(5, st, f, 2) == 1);
+  NavSolution nav;
+  nav.stamp = 42;
+  nav.eta << R(1.25), R(-2.5), R(-6.0), R(0.125), R(3.0);
+  nav.nu << R(0.5), R(0.0), R(-0.25), R(0.01), R(-0.02);
+  CanFrame nf[2];
+  REQUIRE(enc.encode(5, nav, nf, 2) == 2);
+
+  auto decode_with_dbc = [&](const CanFrame& frame, const std::string& msg,
+                             const std::string& sig) -> double {
+    const std::string head = "BO_ " + std::to_string(frame.id) + " " + msg + ":";
+    const std::size_t at = dbc.find(head);
+    REQUIRE(at != std::string::npos);
+    const std::size_t s = dbc.find(" SG_ " + sig + " : ", at);
+    REQUIRE(s != std::string::npos);
+    unsigned start = 0, len = 0;
+    char sign = '+';
+    double factor = 0, offset = 0;
+    REQUIRE(std::sscanf(dbc.c_str() + s, " SG_ %*s : %u|%u@1%c (%lf,%lf)", &start, &len, &sign,
+                        &factor, &offset) == 5);
+    const bool is_float = dbc.find("SIG_VALTYPE_ " + std::to_string(frame.id) + " " + sig +
+                                   " : 2;") != std::string::npos;
+    std::uint64_t raw = 0;
+    for (unsigned b = 0; b < len; ++b) {
+      const unsigned pos = start + b;
+      REQUIRE(pos / 8 < frame.len);
+      if ((frame.data[pos / 8] >> (pos % 8)) & 1u) raw |= std::uint64_t{1} << b;
+    }
+    if (is_float) {
+      double v;
+      std::memcpy(&v, &raw, 8);
+      return v;
+    }
+    return static_cast<double>(raw) * factor + offset;
+  };
+  REQUIRE(decode_with_dbc(f[0], "ControllerStatus_v5", "stamp_us") == 123456789.0);
+  REQUIRE(decode_with_dbc(f[0], "ControllerStatus_v5", "mode") == 2.0);
+  REQUIRE(decode_with_dbc(f[0], "ControllerStatus_v5", "iterations") == 17.0);
+  REQUIRE(decode_with_dbc(f[0], "ControllerStatus_v5", "control_max") == 400.0);
+  REQUIRE(decode_with_dbc(f[0], "ControllerStatus_v5", "control_mean") == 96.0);
+  REQUIRE(decode_with_dbc(nf[0], "NavPose_v5", "y") == -2.5);
+  REQUIRE(decode_with_dbc(nf[0], "NavPose_v5", "psi") == 3.0);
+  REQUIRE(decode_with_dbc(nf[1], "NavVelocity_v5", "w") == -0.25);
+  REQUIRE(decode_with_dbc(nf[1], "NavVelocity_v5", "tail") == double(nf[1].data[63]));
+}
