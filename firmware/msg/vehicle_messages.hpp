@@ -55,7 +55,8 @@ struct TimeSync {
   std::uint32_t sequence = 0;
   std::uint8_t flags = 0;  // kTimeSyncStep: run the control step at `time` (lockstep)
 };
-inline constexpr std::uint8_t kTimeSyncStep = 1;
+inline constexpr std::uint8_t kTimeSyncStep = 1;  // run the control step at `time`
+inline constexpr std::uint8_t kTimeSyncEnd = 2;   // the run is over (lockstep drivers exit)
 
 struct LeaderReference {
   HelixParams helix{};

@@ -160,7 +160,7 @@ TEST_CASE("every message round-trips through frames at the limits of its range, 
       TimeSync ts;
       ts.time = stamp;
       ts.sequence = static_cast<std::uint32_t>(pick(0, 4294967295.0));
-      ts.flags = static_cast<std::uint8_t>(pick(0, 1));
+      ts.flags = static_cast<std::uint8_t>(pick(0, 3));
       std::size_t n;
       {
         test::NoHeapScope guard;

@@ -1,0 +1,333 @@
+#include "firmware/app/vehicle_app.hpp"
+
+#include <cstring>
+
+#include "firmware/core/math.hpp"
+
+namespace auv {
+namespace {
+
+// Degradation rank: entering a higher rank is immediate, leaving it needs recovery_hold.
+int rank(VehicleMode m) {
+  switch (m) {
+    case VehicleMode::kRun:
+      return 0;
+    case VehicleMode::kFallback:
+      return 1;
+    case VehicleMode::kSafe:
+      return 2;
+    case VehicleMode::kIdle:
+      return 3;
+  }
+  return 3;
+}
+
+constexpr time_us kMaxTimeout = 60000000;  // 60 s: parameter commands beyond are refused
+
+}  // namespace
+
+Status VehicleApp::init(const AppConfig& config) {
+  config_ = config;
+  Status s = primary_.configure(config.controller);
+  if (s != Status::kOk) return s;
+  ControllerConfig fb = config.controller;
+  fb.scheme = Scheme::kBackstepping;
+  s = fallback_.configure(fb);
+  if (s != Status::kOk) return s;
+  encoder_ = can::Encoder(config.frame_mode);
+  decoder_ = can::Decoder();
+  decoder_.listen_none();
+  const auto own = static_cast<std::uint16_t>(1u << config.controller.vehicle_index);
+  decoder_.listen(can::MessageKind::kTimeSync, 1);
+  decoder_.listen(can::MessageKind::kLeaderReference, 1);
+  decoder_.listen(can::MessageKind::kModeCommand, own);
+  decoder_.listen(can::MessageKind::kParameterCommand, own);
+  decoder_.listen(can::MessageKind::kNavPose, own);
+  decoder_.listen(can::MessageKind::kNavVelocity, own);
+  std::uint16_t neighbours = 0;
+  const NeighbourSet& ns = config.controller.neighbours;
+  for (std::uint8_t k = 0; k < ns.count; ++k) {
+    neighbours = static_cast<std::uint16_t>(neighbours | (1u << ns.index[k]));
+  }
+  decoder_.listen(can::MessageKind::kTrajectory, neighbours);
+  commanded_ = config.autostart ? VehicleMode::kRun : VehicleMode::kIdle;
+  mode_ = VehicleMode::kIdle;
+  started_ = false;
+  have_nav_ = false;
+  step_requested_ = false;
+  for (NeighbourPlans& n : neighbours_) n = NeighbourPlans{};
+  counters_ = AppCounters{};
+  decode_perf_ = control_perf_ = publish_perf_ = PerfCounter{};
+  outbox_count_ = 0;
+  ready_ = true;
+  return Status::kOk;
+}
+
+void VehicleApp::on_frame(const can::CanFrame& f, time_us now) {
+  if (!ready_) return;
+  const std::uint64_t t0 = perf_now();
+  if (decoder_.accept(f, now, &scratch_)) apply(scratch_, now);
+  decode_perf_.add(perf_now() - t0);
+}
+
+bool VehicleApp::take_step_request(time_us* t) {
+  if (!step_requested_) return false;
+  step_requested_ = false;
+  *t = step_time_;
+  return true;
+}
+
+void VehicleApp::apply(const can::Decoded& m, time_us now) {
+  (void)now;
+  switch (m.type) {
+    case can::DecodedType::kTimeSync:
+      if ((m.sync.flags & kTimeSyncStep) != 0) {
+        step_requested_ = true;
+        step_time_ = m.sync.time;
+      }
+      break;
+    case can::DecodedType::kLeaderReference: {
+      ++counters_.commands_rx;
+      if (std::memcmp(&m.leader.helix, &config_.controller.reference, sizeof(HelixParams)) == 0)
+        break;  // unchanged (it is repeated periodically): do not reset the controllers
+      ControllerConfig c = config_.controller;
+      c.reference = m.leader.helix;
+      ControllerConfig fb = c;
+      fb.scheme = Scheme::kBackstepping;
+      if (validate(c) == Status::kOk && primary_.configure(c) == Status::kOk &&
+          fallback_.configure(fb) == Status::kOk) {
+        config_.controller = c;
+        have_nav_ = false;  // configure() forgot the navigation sample
+      } else {
+        (void)primary_.configure(config_.controller);  // keep the old reference
+        ControllerConfig old_fb = config_.controller;
+        old_fb.scheme = Scheme::kBackstepping;
+        (void)fallback_.configure(old_fb);
+        have_nav_ = false;
+      }
+      break;
+    }
+    case can::DecodedType::kModeCommand: {
+      ++counters_.commands_rx;
+      if (m.mode.mode == VehicleMode::kFallback) break;  // automatic only
+      if (m.mode.scheme != 255 && m.mode.scheme <= static_cast<std::uint8_t>(Scheme::kAstasmc) &&
+          m.mode.scheme != static_cast<std::uint8_t>(config_.controller.scheme)) {
+        ControllerConfig c = config_.controller;
+        c.scheme = static_cast<Scheme>(m.mode.scheme);
+        if (primary_.configure(c) == Status::kOk) {
+          config_.controller = c;
+          have_nav_ = false;
+        }
+      }
+      commanded_ = m.mode.mode;
+      break;
+    }
+    case can::DecodedType::kParameterCommand: {
+      ++counters_.commands_rx;
+      const double v = m.param.value;
+      if (!(v >= 0.0 && v <= static_cast<double>(kMaxTimeout) * 1e-6)) break;
+      const auto us = static_cast<time_us>(v * 1e6 + 0.5);
+      switch (m.param.id) {
+        case ParameterId::kNavTimeout:
+          config_.nav_timeout = us;
+          break;
+        case ParameterId::kNeighbourTimeout:
+          config_.neighbour_timeout = us;
+          break;
+        case ParameterId::kRecoveryHold:
+          config_.recovery_hold = us;
+          break;
+      }
+      break;
+    }
+    case can::DecodedType::kNav:
+      if (primary_.on_nav(m.nav) == Status::kOk) {
+        (void)fallback_.on_nav(m.nav);
+        have_nav_ = true;
+        last_nav_ = m.nav.stamp;
+        ++counters_.nav_rx;
+      }
+      break;
+    case can::DecodedType::kTrajectory: {
+      const NeighbourSet& ns = config_.controller.neighbours;
+      for (std::uint8_t k = 0; k < ns.count; ++k) {
+        if (ns.index[k] != m.trajectory.vehicle_index) continue;
+        NeighbourPlans& n = neighbours_[k];
+        // Replace the older (or an empty) slot.
+        std::size_t slot = 0;
+        if (n.have[0] && (!n.have[1] || n.plan[1].stamp < n.plan[0].stamp)) slot = 1;
+        n.plan[slot] = m.trajectory;
+        n.have[slot] = true;
+        break;
+      }
+      break;
+    }
+    case can::DecodedType::kForce:
+    case can::DecodedType::kStatus:
+      break;
+  }
+}
+
+void VehicleApp::apply_neighbour_plans(time_us t) {
+  const NeighbourSet& ns = config_.controller.neighbours;
+  for (std::uint8_t k = 0; k < ns.count; ++k) {
+    NeighbourPlans& n = neighbours_[k];
+    int best = -1;
+    for (int s = 0; s < 2; ++s) {
+      if (!n.have[s] || n.plan[s].stamp >= t) continue;
+      if (best < 0 || n.plan[s].stamp > n.plan[best].stamp) best = s;
+    }
+    if (best < 0) continue;
+    const TrajectoryBroadcast& p = n.plan[best];
+    if (n.delivered && p.stamp <= n.delivered_stamp) continue;
+    if (primary_.on_trajectory(p) == Status::kOk) {
+      ++counters_.traj_rx;
+    } else {
+      ++counters_.traj_rejected;
+    }
+    n.delivered = true;
+    n.delivered_stamp = p.stamp;
+    n.heard = true;
+    n.last_heard = p.stamp;
+  }
+}
+
+bool VehicleApp::neighbours_fresh(time_us t) const {
+  const NeighbourSet& ns = config_.controller.neighbours;
+  for (std::uint8_t k = 0; k < ns.count; ++k) {
+    const NeighbourPlans& n = neighbours_[k];
+    const time_us since = n.heard ? n.last_heard : start_time_;
+    if (t > since + config_.neighbour_timeout) return false;
+  }
+  return true;
+}
+
+void VehicleApp::push_frames(std::size_t n) {
+  if (n == 0) {
+    ++counters_.encode_failures;
+    return;
+  }
+  outbox_count_ += n;
+}
+
+void VehicleApp::step(time_us t) {
+  if (!ready_) return;
+  outbox_count_ = 0;
+  const std::uint64_t t0 = perf_now();
+  if (!started_) {
+    started_ = true;
+    start_time_ = t;
+  }
+  apply_neighbour_plans(t);
+
+  const bool nav_fresh = have_nav_ && t <= last_nav_ + config_.nav_timeout;
+  if (!nav_fresh)
+    nav_ok_since_ = t + 1;  // "not yet": the earliest recovery is from later on
+  else if (nav_ok_since_ > t)
+    nav_ok_since_ = t;
+
+  ControlOutput primary_out;
+  bool primary_ok = false;
+  if (commanded_ == VehicleMode::kRun && nav_fresh) {
+    last_status_ = primary_.step(t, &primary_out);
+    primary_ok = last_status_ == Status::kOk;
+  }
+  const bool healthy = primary_ok && neighbours_fresh(t);
+  if (!healthy)
+    healthy_since_ = t + 1;
+  else if (healthy_since_ > t)
+    healthy_since_ = t;
+
+  // The mode the conditions ask for, then the hysteresis when it is less degraded.
+  VehicleMode target = VehicleMode::kRun;
+  if (commanded_ == VehicleMode::kIdle) {
+    target = VehicleMode::kIdle;
+  } else if (commanded_ == VehicleMode::kSafe || !nav_fresh) {
+    target = VehicleMode::kSafe;
+  } else if (!healthy) {
+    target = VehicleMode::kFallback;
+  }
+  if (target != VehicleMode::kIdle && mode_ != VehicleMode::kIdle && rank(target) < rank(mode_)) {
+    if (mode_ == VehicleMode::kSafe && t < nav_ok_since_ + config_.recovery_hold) {
+      target = VehicleMode::kSafe;
+    } else if (target == VehicleMode::kRun && t < healthy_since_ + config_.recovery_hold) {
+      target = VehicleMode::kFallback;
+    }
+  }
+  if (target == VehicleMode::kSafe && mode_ != VehicleMode::kSafe) {
+    // Entering safe: forget estimates and plans, they are no longer about the present.
+    primary_.reset();
+    fallback_.reset();
+    have_nav_ = false;
+  }
+
+  ControlOutput out;
+  bool with_plan = false;
+  if (target == VehicleMode::kRun) {
+    out = primary_out;
+    with_plan = true;
+  } else if (target == VehicleMode::kFallback) {
+    last_status_ = fallback_.step(t, &out);
+    if (last_status_ == Status::kOk) {
+      with_plan = true;
+      ++counters_.fallback_steps;
+    } else {
+      target = VehicleMode::kSafe;
+    }
+  }
+  if (!with_plan) {
+    out.diag = StepDiagnostics{};  // (the plan is not published)
+    out.diag.status = last_status_;
+    out.command.stamp = t;
+    out.command.tau = Vec5::Zero();
+    if (target == VehicleMode::kSafe) ++counters_.safe_steps;
+  }
+  // What the thrusters will deliver: the command inside the force box.
+  const Vec5 applied = clip(out.command.tau, config_.controller.limits.tau_max);
+  out.command.tau = applied;
+  primary_.on_applied_force(applied);
+  fallback_.on_applied_force(applied);
+  mode_ = target;
+  last_ = out;
+  ++counters_.steps;
+  const std::uint64_t t1 = perf_now();
+  control_perf_.add(t1 - t0);
+
+  publish(t, with_plan);
+  const std::uint64_t t2 = perf_now();
+  publish_perf_.add(t2 - t1);
+  if (config_.perf_clock != nullptr && t2 - t0 > config_.controller.control_period) {
+    ++counters_.deadline_misses;
+  }
+}
+
+void VehicleApp::publish(time_us t, bool with_plan) {
+  const std::uint8_t v = config_.controller.vehicle_index;
+  // Order matters for lockstep: the plan goes out before the force command, so every
+  // neighbour has it before the simulator (which waits for all force commands) moves on.
+  if (with_plan) {
+    push_frames(
+        encoder_.encode(last_.plan, outbox_.data() + outbox_count_, kOutboxFrames - outbox_count_));
+  }
+  push_frames(encoder_.encode(v, last_.command, outbox_.data() + outbox_count_,
+                              kOutboxFrames - outbox_count_));
+  ControllerStatusMsg st;
+  st.stamp = t;
+  st.mode = mode_;
+  st.scheme = static_cast<std::uint8_t>(config_.controller.scheme);
+  st.ctrl_status = static_cast<std::uint8_t>(last_.diag.status);
+  st.solver_status = last_.diag.solver_status;
+  st.iterations = last_.diag.iterations;
+  st.deadline_misses = static_cast<std::uint16_t>(
+      counters_.deadline_misses > 0xFFFF ? 0xFFFF : counters_.deadline_misses);
+  st.frames_dropped = decoder_.drops().total();
+  st.nav_rx = counters_.nav_rx;
+  st.traj_rx = counters_.traj_rx;
+  st.decode = decode_perf_.timing();
+  st.control = control_perf_.timing();
+  st.publish = publish_perf_.timing();
+  push_frames(
+      encoder_.encode(v, st, outbox_.data() + outbox_count_, kOutboxFrames - outbox_count_));
+}
+
+}  // namespace auv

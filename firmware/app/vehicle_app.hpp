@@ -1,0 +1,141 @@
+// The vehicle program: init + reactive inputs + a periodic step, over frames only.
+//
+//   on_frame(frame, now)   decode one received CAN frame (navigation, neighbours' trajectories,
+//                          time sync, leader reference, mode and parameter commands)
+//   step(t)                one control period at mission time t: choose the mode, run the
+//                          controller, fill the outbox (trajectory, force command, status)
+//   outbox()               frames to send now (the driver hands them to the HAL bus)
+//
+// The driver (firmware/app/app_driver.hpp with any HAL backend, firmware/linux/auv_fw, the
+// in-process CAN SIL) owns the clock and the bus. In lockstep a TimeSync frame with the step
+// flag requests the step (take_step_request()); free-running drivers call step() every h.
+//
+// Modes and transitions (checked at every step, in this order):
+//   commanded idle          -> kIdle      zero force, status only (start-up unless autostart)
+//   commanded safe          -> kSafe      zero force until a run command
+//   no navigation sample for nav_timeout      -> kSafe      (zero force; estimates reset)
+//   a neighbour silent for neighbour_timeout  -> kFallback  (bounded backstepping (14)+(21))
+//   the scheme's step fails                   -> kFallback  for this step; if the backstepping
+//                                                 step fails too -> kSafe for this step
+//   otherwise                                 -> kRun
+// Leaving kSafe or kFallback for a less degraded mode needs its condition to have held for
+// recovery_hold (hysteresis); entering a more degraded mode is immediate.
+//
+// Neighbours' trajectories are applied to the controller just before a step, and only those
+// stamped before the step time: a plan broadcast at this same instant (a faster neighbour in
+// a multi-process run) waits for the next step, exactly as in the in-process SIL.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+#include "firmware/app/perf_counter.hpp"
+#include "firmware/control/formation_controller.hpp"
+#include "firmware/msg/vehicle_messages.hpp"
+#include "firmware/protocol/bus_codec.hpp"
+
+namespace auv {
+
+struct AppConfig {
+  ControllerConfig controller{};
+  can::FrameMode frame_mode = can::FrameMode::kFd;
+  time_us nav_timeout = 100000;        // 5 navigation periods at 50 Hz
+  time_us neighbour_timeout = 500000;  // 5 control periods
+  time_us recovery_hold = 500000;
+  bool autostart = true;  // start in run (else idle until a ModeCommand)
+  // Monotonic microsecond clock for the perf counters (nullptr: stage times read 0).
+  std::uint64_t (*perf_clock)() = nullptr;
+};
+
+struct AppCounters {
+  std::uint32_t nav_rx = 0;
+  std::uint32_t traj_rx = 0;
+  std::uint32_t traj_rejected = 0;  // decoded but refused by the controller
+  std::uint32_t commands_rx = 0;
+  std::uint32_t steps = 0;
+  std::uint32_t fallback_steps = 0;
+  std::uint32_t safe_steps = 0;
+  std::uint32_t deadline_misses = 0;
+  std::uint32_t tx_timeouts = 0;
+  std::uint32_t tx_errors = 0;
+  std::uint32_t encode_failures = 0;
+};
+
+class VehicleApp {
+ public:
+  static constexpr std::size_t kOutboxFrames = can::kMaxFramesPerTransfer + 32;
+
+  Status init(const AppConfig& config);
+
+  void on_frame(const can::CanFrame& f, time_us now);
+  // Lockstep: true once per TimeSync with the step flag, with its time.
+  bool take_step_request(time_us* t);
+  void step(time_us t);
+
+  const can::CanFrame* outbox() const { return outbox_.data(); }
+  std::size_t outbox_size() const { return outbox_count_; }
+  void clear_outbox() { outbox_count_ = 0; }
+
+  // The driver reports a missed period (woke up late) or a failed send.
+  void note_deadline_miss() { ++counters_.deadline_misses; }
+  void note_send_timeout() { ++counters_.tx_timeouts; }
+  void note_send_error() { ++counters_.tx_errors; }
+
+  VehicleMode mode() const { return mode_; }
+  const AppCounters& counters() const { return counters_; }
+  const can::Decoder& decoder() const { return decoder_; }
+  const ControlOutput& last_output() const { return last_; }
+  const PerfCounter& decode_perf() const { return decode_perf_; }
+  const PerfCounter& control_perf() const { return control_perf_; }
+  const PerfCounter& publish_perf() const { return publish_perf_; }
+  const AppConfig& config() const { return config_; }
+
+ private:
+  std::uint64_t perf_now() const { return config_.perf_clock ? config_.perf_clock() : 0; }
+  void apply(const can::Decoded& m, time_us now);
+  void apply_neighbour_plans(time_us t);
+  bool neighbours_fresh(time_us t) const;
+  VehicleMode choose_mode(time_us t);
+  void publish(time_us t, bool with_plan);
+  void push_frames(std::size_t n);
+
+  AppConfig config_{};
+  bool ready_ = false;
+  FormationController primary_{};
+  FormationController fallback_{};  // the same configuration with Scheme::kBackstepping
+  can::Encoder encoder_{};
+  can::Decoder decoder_{};
+  can::Decoded scratch_{};
+
+  VehicleMode commanded_ = VehicleMode::kIdle;
+  VehicleMode mode_ = VehicleMode::kIdle;
+  time_us start_time_ = 0;
+  bool started_ = false;
+  bool have_nav_ = false;
+  time_us last_nav_ = 0;
+  time_us healthy_since_ = 0;  // conditions for kRun continuously true since
+  time_us nav_ok_since_ = 0;   // navigation continuously fresh since
+  bool step_requested_ = false;
+  time_us step_time_ = 0;
+
+  // Per neighbour: the last two plans received (the newer may be from this very instant).
+  struct NeighbourPlans {
+    std::array<TrajectoryBroadcast, 2> plan{};
+    std::array<bool, 2> have{};
+    time_us delivered_stamp = 0;
+    bool delivered = false;
+    bool heard = false;
+    time_us last_heard = 0;
+  };
+  std::array<NeighbourPlans, kMaxNeighbours> neighbours_{};
+
+  ControlOutput last_{};
+  Status last_status_ = Status::kNotReady;
+  AppCounters counters_{};
+  PerfCounter decode_perf_{}, control_perf_{}, publish_perf_{};
+  std::array<can::CanFrame, kOutboxFrames> outbox_{};
+  std::size_t outbox_count_ = 0;
+};
+
+}  // namespace auv

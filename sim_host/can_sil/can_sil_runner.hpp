@@ -1,0 +1,64 @@
+// SIL over CAN: the simulator as one participant of a CAN bus. It owns the clock (lockstep),
+// steps the true plants, publishes each vehicle's navigation frames, sends a TimeSync frame
+// with the step flag at every control instant, waits for every vehicle's force command and
+// applies it. The firmware (firmware/app VehicleApp) runs either in this process on an
+// in-memory bus (run_can_sil_inprocess) or as N separate auv_fw processes on SocketCAN or the
+// userspace hub (run_can_sil on an opened HostBus).
+//
+// The order of events mirrors sim_host/runner/sil_runner.cpp exactly (navigation delivery,
+// then at a control instant the neighbours' previous plans, every vehicle's step, the plant
+// step), and every value crosses the bus as IEEE binary64, so a lockstep run over CAN equals
+// the in-process run_sil() bit for bit (tests/unit/test_can_sil.cpp checks it).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "firmware/app/vehicle_app.hpp"
+#include "firmware/msg/vehicle_messages.hpp"
+#include "firmware/protocol/transfer.hpp"
+#include "sim_host/can_sil/candump_log.hpp"
+#include "sim_host/can_sil/host_bus.hpp"
+#include "sim_host/runner/sil_runner.hpp"
+#include "sim_host/scenario/scenario.hpp"
+
+namespace auv::sim {
+
+struct CanSilOptions {
+  can::FrameMode frame_mode = can::FrameMode::kFd;
+  std::string log_path;             // candump -l log of every frame on the bus ("" = none)
+  std::string log_iface = "vcan0";  // interface name written in the log
+  double step_timeout_s = 10.0;     // wall-clock wait for the force commands of one step
+  double hello_timeout_s = 10.0;    // wall-clock wait for every firmware to announce itself
+  bool wait_for_hello = true;       // multi-process: wait for each vehicle's first status
+  bool progress = false;
+  // Fault injection (tests): return true to withhold vehicle i's navigation sample at t.
+  std::function<bool(std::size_t vehicle, double t)> drop_nav;
+};
+
+struct CanSilResult {
+  RunLog log;
+  // status[k][i]: the ControllerStatus vehicle i sent at control step k (mode, counters).
+  std::vector<std::vector<ControllerStatusMsg>> status;
+  std::uint64_t frames_sent = 0, frames_received = 0;
+  can::DropCounters sim_drops;  // what the simulator's own decoder dropped
+};
+
+// AppConfig of vehicle i from the scenario (the same ControllerConfig as run_sil).
+AppConfig app_config(const Scenario& s, std::size_t i, can::FrameMode mode);
+
+// Multi-process (or any external firmware): the simulator on an opened bus.
+CanSilResult run_can_sil(const Scenario& s, HostBus& bus, const CanSilOptions& options);
+
+// Everything in this process on an in-memory bus: N VehicleApps and the simulator.
+// drop_frame (optional) may withhold a frame sent by a vehicle (e.g. to silence a neighbour).
+struct InProcessHooks {
+  std::function<bool(std::size_t vehicle, const can::CanFrame& f, double t)> drop_frame;
+  std::vector<VehicleApp>* apps_out = nullptr;  // if set, receives the apps after the run
+};
+CanSilResult run_can_sil_inprocess(const Scenario& s, const CanSilOptions& options,
+                                   const InProcessHooks& hooks = {});
+
+}  // namespace auv::sim
