@@ -24,3 +24,8 @@ endif()
 if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
   add_subdirectory(baremetal)
 endif()
+
+# The Linux entry point (auv_fw), host builds only.
+if(AUV_BUILD_HOST)
+  add_subdirectory(linux)
+endif()

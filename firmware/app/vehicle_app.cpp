@@ -55,6 +55,8 @@ Status VehicleApp::init(const AppConfig& config) {
   started_ = false;
   have_nav_ = false;
   step_requested_ = false;
+  end_requested_ = false;
+  sync_pending_ = false;
   for (NeighbourPlans& n : neighbours_) n = NeighbourPlans{};
   counters_ = AppCounters{};
   decode_perf_ = control_perf_ = publish_perf_ = PerfCounter{};
@@ -70,6 +72,13 @@ void VehicleApp::on_frame(const can::CanFrame& f, time_us now) {
   decode_perf_.add(perf_now() - t0);
 }
 
+bool VehicleApp::take_sync(time_us* t) {
+  if (!sync_pending_) return false;
+  sync_pending_ = false;
+  *t = sync_time_;
+  return true;
+}
+
 bool VehicleApp::take_step_request(time_us* t) {
   if (!step_requested_) return false;
   step_requested_ = false;
@@ -81,6 +90,9 @@ void VehicleApp::apply(const can::Decoded& m, time_us now) {
   (void)now;
   switch (m.type) {
     case can::DecodedType::kTimeSync:
+      sync_pending_ = true;
+      sync_time_ = m.sync.time;
+      if ((m.sync.flags & kTimeSyncEnd) != 0) end_requested_ = true;
       if ((m.sync.flags & kTimeSyncStep) != 0) {
         step_requested_ = true;
         step_time_ = m.sync.time;

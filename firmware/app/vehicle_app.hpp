@@ -71,6 +71,10 @@ class VehicleApp {
   void on_frame(const can::CanFrame& f, time_us now);
   // Lockstep: true once per TimeSync with the step flag, with its time.
   bool take_step_request(time_us* t);
+  // True once a TimeSync with the end flag arrived (lockstep drivers exit).
+  bool end_requested() const { return end_requested_; }
+  // Free-running drivers: the latest mission time from a TimeSync (true once per frame).
+  bool take_sync(time_us* t);
   void step(time_us t);
 
   const can::CanFrame* outbox() const { return outbox_.data(); }
@@ -118,6 +122,9 @@ class VehicleApp {
   time_us nav_ok_since_ = 0;   // navigation continuously fresh since
   bool step_requested_ = false;
   time_us step_time_ = 0;
+  bool end_requested_ = false;
+  bool sync_pending_ = false;
+  time_us sync_time_ = 0;
 
   // Per neighbour: the last two plans received (the newer may be from this very instant).
   struct NeighbourPlans {

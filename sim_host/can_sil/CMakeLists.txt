@@ -3,3 +3,12 @@
 add_library(auv_can_host STATIC candump_log.cpp host_bus.cpp can_sil_runner.cpp)
 target_link_libraries(auv_can_host PUBLIC auv_sim auv_dbc auv_hal_linux)
 target_compile_options(auv_can_host PRIVATE -Wall -Wextra -Werror -Wshadow)
+
+find_package(CLI11 REQUIRED)
+add_executable(auv_can_sil can_sil_main.cpp)
+target_link_libraries(auv_can_sil PRIVATE auv_can_host CLI11::CLI11 pthread)
+target_compile_options(auv_can_sil PRIVATE -Wall -Wextra -Werror)
+
+add_executable(auv_cansend cansend_main.cpp)
+target_link_libraries(auv_cansend PRIVATE auv_can_host)
+target_compile_options(auv_cansend PRIVATE -Wall -Wextra -Werror)

@@ -1,0 +1,184 @@
+// auv_can_sil: the simulator as a CAN bus participant (SIL over CAN).
+//
+//   # userspace bus, hub and 4 firmware processes started by this program:
+//   auv_can_sil -s paper.toml --bus hub:sil0 --start-hub --spawn-firmware build/.../auv_fw
+//   # real SocketCAN (e.g. vcan0 in the VM of scripts/vcan_vm/run.sh):
+//   auv_can_sil -s paper.toml --bus socketcan:vcan0 --spawn-firmware .../auv_fw --log run.log
+//   # everything in this process on the in-memory bus:
+//   auv_can_sil -s paper.toml --bus inprocess
+//
+// --check-equivalence also runs the in-process run_sil() and exits 5 unless the CAN run equals
+// it bit for bit. Writes the summary (as auv_sil) and, with --log, a candump -l log.
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <thread>
+
+#include "hal/linux/hub_bus.hpp"
+#include "sim_host/can_sil/can_sil_runner.hpp"
+#include "sim_host/metrics/metrics.hpp"
+#include "sim_host/runner/sil_runner.hpp"
+#include "sim_host/scenario/scenario.hpp"
+
+extern char** environ;
+
+namespace {
+
+// First difference between two runs, or "" if they are identical.
+std::string compare_runs(const auv::sim::RunLog& a, const auv::sim::RunLog& b) {
+  if (a.t.size() != b.t.size()) return "different number of steps";
+  for (std::size_t k = 0; k < a.t.size(); ++k) {
+    for (std::size_t i = 0; i < a.steps[k].size(); ++i) {
+      const auto& x = a.steps[k][i];
+      const auto& y = b.steps[k][i];
+      if (x.eta != y.eta || x.nu != y.nu || x.tau_applied != y.tau_applied) {
+        char buf[160];
+        std::snprintf(buf, sizeof buf, "t = %.2f s, vehicle %zu: |d eta| = %.3g, |d tau| = %.3g",
+                      a.t[k], i + 1, (x.eta - y.eta).norm(),
+                      (x.tau_applied - y.tau_applied).norm());
+        return buf;
+      }
+    }
+  }
+  return "";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App cli{"auv_can_sil: lockstep SIL over CAN (simulator process)"};
+  std::string scenario_path, bus_spec = "inprocess", log_path, spawn, scheme;
+  double duration = -1;
+  long long seed = -1;
+  bool classic = false, start_hub = false, check = false, quiet = false;
+  double step_timeout = 10.0;
+  cli.add_option("-s,--scenario", scenario_path, "Scenario file (TOML)")->required();
+  cli.add_option("-b,--bus", bus_spec, "socketcan:IFACE, hub:NAME or inprocess")
+      ->capture_default_str();
+  cli.add_option("--duration", duration, "Override the run length (s)");
+  cli.add_option("--scheme", scheme, "Override the controller scheme");
+  cli.add_option("--seed", seed, "Override the seed");
+  cli.add_flag("--classic", classic, "Classic CAN frames (8 bytes) instead of CAN FD");
+  cli.add_option("--log", log_path, "Write a candump -l log of the bus");
+  cli.add_flag("--start-hub", start_hub, "Run the userspace hub (hub:NAME) inside this process");
+  cli.add_option("--spawn-firmware", spawn, "Start one auv_fw process per vehicle (path)");
+  cli.add_flag("--check-equivalence", check, "Exit 5 unless equal to run_sil() bit for bit");
+  cli.add_option("--step-timeout", step_timeout, "Wait for force commands at most (s)")
+      ->capture_default_str();
+  cli.add_flag("-q,--quiet", quiet, "Print only errors and the check result");
+  CLI11_PARSE(cli, argc, argv);
+
+  auv::sim::Scenario s;
+  try {
+    s = auv::sim::load_scenario(scenario_path);
+    if (!scheme.empty()) s.scheme = scheme;
+    if (duration > 0) s.duration = duration;
+    if (seed >= 0) s.seed = static_cast<std::uint64_t>(seed);
+    auv::sim::validate_scenario(s);
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  }
+  signal(SIGPIPE, SIG_IGN);
+
+  auv::sim::CanSilOptions opt;
+  opt.frame_mode = classic ? auv::can::FrameMode::kClassic : auv::can::FrameMode::kFd;
+  opt.log_path = log_path;
+  opt.step_timeout_s = step_timeout;
+  opt.progress = !quiet && isatty(STDERR_FILENO);
+  const std::size_t colon = bus_spec.find(':');
+  const std::string kind = colon == std::string::npos ? bus_spec : bus_spec.substr(0, colon);
+  const std::string name = colon == std::string::npos ? "" : bus_spec.substr(colon + 1);
+  if (kind == "socketcan") opt.log_iface = name;
+
+  volatile bool hub_stop = false;
+  std::thread hub;
+  std::vector<pid_t> children;
+  const auto wall0 = std::chrono::steady_clock::now();
+  auv::sim::CanSilResult result;
+  int rc = 0;
+  try {
+    if (kind == "inprocess") {
+      result = auv::sim::run_can_sil_inprocess(s, opt);
+    } else {
+      if (start_hub) {
+        if (kind != "hub") throw std::runtime_error("--start-hub needs --bus hub:NAME");
+        hub = std::thread([&] { auv::hal::run_hub(name, &hub_stop, false); });
+      }
+      std::unique_ptr<auv::sim::HostBus> bus = auv::sim::open_host_bus(bus_spec, true);
+      if (!spawn.empty()) {
+        for (std::size_t i = 0; i < s.vehicles.size(); ++i) {
+          std::vector<std::string> args = {spawn,       "--scenario",          scenario_path,
+                                           "--vehicle", std::to_string(i + 1), "--bus",
+                                           bus_spec,    "--lockstep"};
+          if (classic) args.push_back("--classic");
+          if (duration > 0) args.insert(args.end(), {"--duration", std::to_string(duration)});
+          if (!scheme.empty()) args.insert(args.end(), {"--scheme", scheme});
+          if (seed >= 0) args.insert(args.end(), {"--seed", std::to_string(seed)});
+          if (quiet) args.push_back("--quiet");
+          std::vector<char*> argv_c;
+          for (std::string& a : args) argv_c.push_back(a.data());
+          argv_c.push_back(nullptr);
+          pid_t pid = 0;
+          if (posix_spawn(&pid, spawn.c_str(), nullptr, nullptr, argv_c.data(), environ) != 0) {
+            throw std::runtime_error("cannot start " + spawn);
+          }
+          children.push_back(pid);
+        }
+      }
+      result = auv::sim::run_can_sil(s, *bus, opt);
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    rc = 3;
+    for (pid_t p : children) kill(p, SIGTERM);
+  }
+  for (pid_t p : children) {
+    int status = 0;
+    waitpid(p, &status, 0);
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+      std::cerr << "error: a firmware process (pid " << p << ") failed\n";
+      if (rc == 0) rc = 4;
+    }
+  }
+  hub_stop = true;
+  if (hub.joinable()) hub.join();
+  if (rc != 0) return rc;
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+
+  if (!quiet) {
+    const auv::sim::Summary sum = auv::sim::summarize(result.log);
+    std::cout << auv::sim::format_summary(
+        sum, "scenario '" + s.name + "', scheme '" + s.scheme + "', " +
+                 std::to_string(s.vehicles.size()) + " vehicles, " +
+                 std::to_string(static_cast<int>(s.duration)) + " s, over CAN (" + bus_spec + ")");
+    std::cout << "  frames sent by the simulator " << result.frames_sent << ", received "
+              << result.frames_received << ", dropped by its decoder " << result.sim_drops.total()
+              << "; wall time " << wall << " s\n";
+    if (!result.status.empty()) {
+      const auto& last = result.status.back();
+      for (std::size_t i = 0; i < last.size(); ++i) {
+        std::cout << "  vehicle " << i + 1 << ": mode " << auv::mode_name(last[i].mode)
+                  << ", frames dropped " << last[i].frames_dropped << ", control step max "
+                  << last[i].control.max_us << " us, mean " << last[i].control.mean_us << " us\n";
+      }
+    }
+  }
+  if (check) {
+    const std::string diff = compare_runs(auv::sim::run_sil(s), result.log);
+    if (!diff.empty()) {
+      std::cout << "equivalence: DIFFERENT from the in-process run: " << diff << "\n";
+      return 5;
+    }
+    std::cout << "equivalence: identical to the in-process run_sil() bit for bit ("
+              << result.log.t.size() << " steps x " << s.vehicles.size() << " vehicles)\n";
+  }
+  return 0;
+}
