@@ -21,3 +21,14 @@ foreach(src ${AUV_UNIT_TESTS})
     AUV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES LABELS unit)
 endforeach()
+
+# Multi-process SIL over CAN on the userspace bus (issue 6): works on kernels without CAN.
+# (The SocketCAN variant runs inside the VM: scripts/vcan_vm/run.sh.)
+add_test(NAME can_sil_multiprocess_hub_fd
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/can/multiprocess_sil.sh ${PROJECT_BINARY_DIR}
+          ${PROJECT_SOURCE_DIR} hub:ctest_fd_${AUV_REAL_FLOAT})
+add_test(NAME can_sil_multiprocess_hub_classic
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/can/multiprocess_sil.sh ${PROJECT_BINARY_DIR}
+          ${PROJECT_SOURCE_DIR} hub:ctest_classic_${AUV_REAL_FLOAT} --classic)
+set_tests_properties(can_sil_multiprocess_hub_fd can_sil_multiprocess_hub_classic
+  PROPERTIES LABELS "can;multiprocess" TIMEOUT 120)

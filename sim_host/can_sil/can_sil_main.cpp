@@ -58,6 +58,7 @@ int main(int argc, char** argv) {
   long long seed = -1;
   bool classic = false, start_hub = false, check = false, quiet = false;
   double step_timeout = 10.0;
+  std::vector<std::string> inject;
   cli.add_option("-s,--scenario", scenario_path, "Scenario file (TOML)")->required();
   cli.add_option("-b,--bus", bus_spec, "socketcan:IFACE, hub:NAME or inprocess")
       ->capture_default_str();
@@ -71,6 +72,8 @@ int main(int argc, char** argv) {
   cli.add_flag("--check-equivalence", check, "Exit 5 unless equal to run_sil() bit for bit");
   cli.add_option("--step-timeout", step_timeout, "Wait for force commands at most (s)")
       ->capture_default_str();
+  cli.add_option("--inject", inject,
+                 "T@FRAME: put a raw frame (cansend syntax) on the bus at mission time T (s)");
   cli.add_flag("-q,--quiet", quiet, "Print only errors and the check result");
   CLI11_PARSE(cli, argc, argv);
 
@@ -96,6 +99,17 @@ int main(int argc, char** argv) {
   const std::string kind = colon == std::string::npos ? bus_spec : bus_spec.substr(0, colon);
   const std::string name = colon == std::string::npos ? "" : bus_spec.substr(colon + 1);
   if (kind == "socketcan") opt.log_iface = name;
+  for (const std::string& spec : inject) {
+    const std::size_t at = spec.find('@');
+    auv::sim::LogRecord r;
+    std::string err;
+    if (at == std::string::npos ||
+        !auv::sim::parse_candump("(0.0) x " + spec.substr(at + 1), &r, &err)) {
+      std::cerr << "error: --inject " << spec << ": expected T@FRAME " << err << "\n";
+      return 2;
+    }
+    opt.inject.emplace_back(std::stod(spec.substr(0, at)), r.frame);
+  }
 
   volatile bool hub_stop = false;
   std::thread hub;

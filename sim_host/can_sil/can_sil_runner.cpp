@@ -160,6 +160,13 @@ CanSilResult run_loop(const Scenario& s, const CanSilOptions& opt, Io& io) {
     const double t = static_cast<double>(k) * s.plant_step;
     const time_us t_us = micros(t);
     now_us = t_us;
+    for (const auto& [when, frame] : opt.inject) {
+      if (micros(when) == t_us || (k == 0 && when < 0)) {
+        io.send(frame, now_us);
+        writer.write(frame, now_us);
+        ++res.frames_sent;
+      }
+    }
 
     if (k % nav_every == 0) {
       for (std::size_t i = 0; i < n; ++i) {
