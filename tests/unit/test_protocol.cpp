@@ -567,3 +567,19 @@ TEST_CASE("the DBC's signal descriptions decode our frames to the packed values"
   REQUIRE(decode_with_dbc(nf[1], "NavVelocity_v5", "w") == -0.25);
   REQUIRE(decode_with_dbc(nf[1], "NavVelocity_v5", "tail") == double(nf[1].data[63]));
 }
+
+TEST_CASE("docs/protocol.md carries exactly the message tables the catalogue generates") {
+  std::ifstream in(std::string(AUV_SOURCE_DIR) + "/docs/protocol.md", std::ios::binary);
+  REQUIRE(in.good());
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string doc = ss.str();
+  const std::string begin_mark = "<!-- catalogue:begin";
+  const std::size_t b = doc.find(begin_mark);
+  REQUIRE(b != std::string::npos);
+  const std::size_t body = doc.find("-->\n", b) + 4;
+  const std::size_t e = doc.find("<!-- catalogue:end -->");
+  REQUIRE(e != std::string::npos);
+  // If this fails: regenerate the block with build/tools/auv_dbc_gen --markdown.
+  REQUIRE(doc.substr(body, e - body) == generate_markdown_tables());
+}

@@ -86,4 +86,52 @@ std::string generate_dbc() {
   return o.str();
 }
 
+std::string generate_markdown_tables() {
+  std::ostringstream o;
+  auto type_name = [](const SignalDef& sig) {
+    switch (sig.type) {
+      case SignalType::kFloat64:
+        return "float64";
+      case SignalType::kSigned:
+        return "int";
+      case SignalType::kUnsigned:
+        return "uint";
+    }
+    return "?";
+  };
+  auto table = [&](const SignalDef* sigs, std::uint8_t count) {
+    o << "| signal | start bit | bits | type | scale | offset | min | max | unit |\n";
+    o << "|---|---|---|---|---|---|---|---|---|\n";
+    for (std::uint8_t s = 0; s < count; ++s) {
+      const SignalDef& sig = sigs[s];
+      o << "| " << sig.name << " | " << sig.start_bit << " | " << unsigned{sig.bits} << " | "
+        << type_name(sig) << " | " << num(sig.scale) << " | " << num(sig.offset) << " | "
+        << num(sig.min) << " | " << num(sig.max) << " | " << sig.unit << " |\n";
+    }
+  };
+  for (const MessageDef& d : kCatalogue) {
+    char id[32];
+    std::snprintf(id, sizeof id, d.per_vehicle ? "0x%03X + vehicle" : "0x%03X", d.base_id);
+    o << "### " << d.name << " (id " << id << ")\n\n";
+    o << d.comment << ". Payload " << d.fixed_bytes << " bytes";
+    if (d.group != nullptr) {
+      o << " + `length` x " << d.group_bytes << " bytes (at most " << unsigned{d.group_max}
+        << " samples, " << d.fixed_bytes + d.group_bytes * d.group_max << " bytes)";
+    }
+    o << "; CAN FD: "
+      << (single_frame(d) ? "single frame of " + std::to_string(single_frame_len(d)) + " bytes"
+                          : std::string("multi-frame"))
+      << "; classic CAN: " << ((d.fixed_bytes + 1u <= kClassicMaxLen) ? "single" : "multi-frame")
+      << ".\n\n";
+    table(d.signals, d.signal_count);
+    if (d.group != nullptr) {
+      o << "\nEach sample k (bits counted from byte " << d.fixed_bytes << " + " << d.group_bytes
+        << " k):\n\n";
+      table(d.group, d.group_count);
+    }
+    o << "\n";
+  }
+  return o.str();
+}
+
 }  // namespace auv::can

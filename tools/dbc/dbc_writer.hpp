@@ -8,5 +8,8 @@
 namespace auv::can {
 
 std::string generate_dbc();
+// The message tables of docs/protocol.md (between its "catalogue:begin/end" markers), from
+// the same catalogue; a unit test checks the document contains exactly this text.
+std::string generate_markdown_tables();
 
 }  // namespace auv::can
