@@ -32,3 +32,16 @@ add_test(NAME can_sil_multiprocess_hub_classic
           ${PROJECT_SOURCE_DIR} hub:ctest_classic_${AUV_REAL_FLOAT} --classic)
 set_tests_properties(can_sil_multiprocess_hub_fd can_sil_multiprocess_hub_classic
   PROPERTIES LABELS "can;multiprocess" TIMEOUT 120)
+
+# The same multi-process SIL over real SocketCAN (vcan0) in a qemu VM booting Debian's stock
+# kernel, plus can-utils checks (scripts/vcan_vm/). Needs qemu-system-x86, busybox-static, cpio
+# and apt access to linux-image-*-amd64; about 40 s. Off by default: -DAUV_VCAN_VM_TEST=ON.
+option(AUV_VCAN_VM_TEST "Register the vcan0-in-a-VM test (scripts/vcan_vm/run.sh)" OFF)
+if(AUV_VCAN_VM_TEST)
+  add_test(NAME can_sil_vcan_vm
+    COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/vcan_vm/run.sh
+            --workdir ${PROJECT_BINARY_DIR}/vcan_vm --
+            bash scripts/vcan_vm/guest_check.sh ${PROJECT_BINARY_DIR}
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(can_sil_vcan_vm PROPERTIES LABELS "can;vm" TIMEOUT 900)
+endif()
