@@ -46,3 +46,5 @@ if(AUV_BUILD_HOST)
   set_tests_properties(cli:merge PROPERTIES FIXTURES_REQUIRED cli_mc
     PASS_REGULAR_EXPRESSION "Monte Carlo over 3 seeds")
 endif()
+
+add_subdirectory(can_sil)

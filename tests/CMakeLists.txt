@@ -14,9 +14,35 @@ foreach(src ${AUV_UNIT_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE auv_sim auv_no_heap Catch2::Catch2WithMain)
+  # CAN protocol, HAL and the CAN SIL (issue 6).
+  target_link_libraries(${name} PRIVATE auv_can_host)
   target_compile_options(${name} PRIVATE -Wall -Wextra -Werror)
   target_compile_definitions(${name} PRIVATE
     AUV_SOURCE_DIR="${PROJECT_SOURCE_DIR}" AUV_SIL_EXE="$<TARGET_FILE:auv_sil>")
   add_dependencies(${name} auv_sil)
   catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES LABELS unit)
 endforeach()
+
+# Multi-process SIL over CAN on the userspace bus (issue 6): works on kernels without CAN.
+# (The SocketCAN variant runs inside the VM: scripts/vcan_vm/run.sh.)
+add_test(NAME can_sil_multiprocess_hub_fd
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/can/multiprocess_sil.sh ${PROJECT_BINARY_DIR}
+          ${PROJECT_SOURCE_DIR} hub:ctest_fd_${AUV_REAL_FLOAT})
+add_test(NAME can_sil_multiprocess_hub_classic
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/can/multiprocess_sil.sh ${PROJECT_BINARY_DIR}
+          ${PROJECT_SOURCE_DIR} hub:ctest_classic_${AUV_REAL_FLOAT} --classic)
+set_tests_properties(can_sil_multiprocess_hub_fd can_sil_multiprocess_hub_classic
+  PROPERTIES LABELS "can;multiprocess" TIMEOUT 120)
+
+# The same multi-process SIL over real SocketCAN (vcan0) in a qemu VM booting Debian's stock
+# kernel, plus can-utils checks (scripts/vcan_vm/). Needs qemu-system-x86, busybox-static, cpio
+# and apt access to linux-image-*-amd64; about 40 s. Off by default: -DAUV_VCAN_VM_TEST=ON.
+option(AUV_VCAN_VM_TEST "Register the vcan0-in-a-VM test (scripts/vcan_vm/run.sh)" OFF)
+if(AUV_VCAN_VM_TEST)
+  add_test(NAME can_sil_vcan_vm
+    COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/vcan_vm/run.sh
+            --workdir ${PROJECT_BINARY_DIR}/vcan_vm --
+            bash scripts/vcan_vm/guest_check.sh ${PROJECT_BINARY_DIR}
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(can_sil_vcan_vm PROPERTIES LABELS "can;vm" TIMEOUT 900)
+endif()

@@ -36,10 +36,11 @@ struct MpcWeights {
 
 // Observer gains of Table 2.
 struct ObserverGains {
-  real_t alpha1;
-  real_t beta1;
-  real_t beta2;
-  real_t beta3;
+  // Defaults: Table 2, so a configuration that does not set them is still a valid observer.
+  real_t alpha1 = R(0.75);
+  real_t beta1 = R(0.8);
+  real_t beta2 = R(0.7);
+  real_t beta3 = R(0.2);
 };
 
 // Solver settings of the DLMPC layers (docs/solver.md, scenario table [mpc]).
