@@ -16,7 +16,9 @@ bool positive(const Vec5& v) {
 
 ObserverSettings observer_settings(const ControllerConfig& c) {
   ObserverSettings o;
-  o.kind = c.observer_kind;
+  // Scheme (b) runs with its own observer (the linear ESO of [30]); every other scheme with
+  // the configured one (the FFTESO by default).
+  o.kind = c.scheme == Scheme::kConventionalDlmpc ? c.conventional.observer_kind : c.observer_kind;
   o.alpha1 = c.observer.alpha1;
   o.beta1 = c.observer.beta1;
   o.beta2 = c.observer.beta2;

@@ -52,6 +52,15 @@ struct MpcSettings {
   bool literal_input_cost = false;
 };
 
+// Scheme (b), conventional DLMPC [30]: gains of the backstepping law behind its contraction
+// constraint, and its observer (the linear ESO of [30]'s public code). docs/baselines.md.
+struct ConventionalDlmpcSettings {
+  Vec5 lambda = Vec5::Constant(R(0.5));  // eta'_rr = eta_ir' - Lambda e (1/s)
+  Vec5 kp = (Vec5() << R(50), R(50), R(50), R(20), R(20)).finished();      // N/m, N m/rad
+  Vec5 kd = (Vec5() << R(400), R(400), R(400), R(100), R(100)).finished();  // N s/m, N m s/rad
+  ObserverKind observer_kind = ObserverKind::kLeso;
+};
+
 struct ControllerConfig {
   std::uint8_t vehicle_index = 0;  // 0-based
   Scheme scheme = Scheme::kBackstepping;
@@ -70,6 +79,7 @@ struct ControllerConfig {
   std::uint8_t horizon = static_cast<std::uint8_t>(kDefaultHorizon);
   AstasmcGains astasmc = astasmc_gains_default();  // scheme (c) only
   MpcSettings mpc{};
+  ConventionalDlmpcSettings conventional{};  // scheme (b) only
 };
 
 // The observer's settings as configured (gains, kind, nav period). check() of the result says

@@ -36,6 +36,7 @@ void FormationController::reset() {
   for (std::size_t k = 0; k < kMaxNeighbours; ++k) have_neighbour_plan_[k] = false;
   astasmc_.reset();
   dlmpc_.reset();
+  conv_.reset();
 }
 
 Status FormationController::on_nav(const NavSolution& nav) {
@@ -72,8 +73,8 @@ Status FormationController::step(time_us t, ControlOutput* out) {
       return step_backstepping(t, out);
     case Scheme::kHierarchicalDlmpc:
       return step_hierarchical_dlmpc(t, out);
-    case Scheme::kConventionalDlmpc:  // issue 5, on issue 4's solver
-      return Status::kNotReady;
+    case Scheme::kConventionalDlmpc:
+      return step_conventional_dlmpc(t, out);
     case Scheme::kAstasmc:
       return step_astasmc(t, out);
   }
@@ -227,6 +228,59 @@ void FormationController::rollout_kinematics(time_us t, const Vec5& nu_d,
     plan->eta[k] = eta;
     eta += h * (kinematics_J(eta) * nu_d);
   }
+}
+
+}  // namespace auv
+
+namespace auv {
+
+// Scheme (b): one OCP on the full dynamics; its plan's poses go to the neighbours. A numerical
+// failure falls back to the bounded backstepping laws for this step, as in scheme (a).
+Status FormationController::step_conventional_dlmpc(time_us t, ControlOutput* out) {
+  ConvDlmpc::Input in;
+  in.t = t;
+  in.eta = nav_.eta;
+  in.nu = nav_.nu;
+  in.tau_d_hat = disturbance_estimate();
+  in.neighbour_plan = &neighbour_plan_;
+  in.have_neighbour_plan = &have_neighbour_plan_;
+  ConvDlmpc::Output r;
+  const Status s = conv_.step(config_, model_, in, &r);
+  if (s != Status::kOk) {
+    const Status fb = step_backstepping(t, out);
+    out->diag.scheme = Scheme::kConventionalDlmpc;
+    out->diag.mpc_fallback = true;
+    out->diag.mpc_velocity = r.stats;
+    out->diag.solver_status = static_cast<std::uint8_t>(SolverStatus::kNumericalFailure);
+    return fb;
+  }
+  StepDiagnostics& d = out->diag;
+  d = StepDiagnostics{};
+  d.scheme = Scheme::kConventionalDlmpc;
+  d.eta_error = r.eta_error;
+  d.nu_desired = conv_.solution().x[1].tail<5>();
+  d.tau_disturbance = in.tau_d_hat;
+  d.d_hat = observer_.d_hat();
+  d.v_p = lyapunov_position(r.eta_error, config_.gains.lambda1);
+  d.v_v = r.v_b;
+  // Contraction constraint of [30]: only its tau-dependent parts (docs/baselines.md).
+  d.v_v_rate_cmd = r.rate_cmd;
+  d.v_v_rate_bound = r.rate_bound;
+  d.tau_scale = r.comparison_clipped ? R(0) : R(1);
+  d.iterations = r.stats.qp_iterations;
+  d.solver_status = static_cast<std::uint8_t>(r.stats.status);
+  d.mpc_velocity = r.stats;
+  d.status = Status::kOk;
+
+  out->command.stamp = t;
+  out->command.tau = r.tau;
+  TrajectoryBroadcast& plan = out->plan;
+  plan.vehicle_index = config_.vehicle_index;
+  plan.stamp = t;
+  plan.period = config_.control_period;
+  plan.length = static_cast<std::uint8_t>(kDefaultHorizon + 1);
+  for (std::size_t k = 0; k <= kDefaultHorizon; ++k) plan.eta[k] = r.eta_plan[k];
+  return Status::kOk;
 }
 
 }  // namespace auv

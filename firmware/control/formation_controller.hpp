@@ -10,6 +10,7 @@
 
 #include "firmware/control/astasmc.hpp"
 #include "firmware/control/controller_config.hpp"
+#include "firmware/control/mpc/conventional_dlmpc.hpp"
 #include "firmware/control/mpc/hierarchical_dlmpc.hpp"
 #include "firmware/core/status.hpp"
 #include "firmware/msg/messages.hpp"
@@ -70,11 +71,14 @@ class FormationController {
   // The hierarchical DLMPC's problems and solutions of the last step (tests, benchmarks).
   using Dlmpc = HierarchicalDlmpc<static_cast<int>(kDefaultHorizon)>;
   const Dlmpc& dlmpc() const { return dlmpc_; }
+  using ConvDlmpc = ConventionalDlmpc<static_cast<int>(kDefaultHorizon)>;
+  const ConvDlmpc& conventional_dlmpc() const { return conv_; }
 
  private:
   Status step_backstepping(time_us t, ControlOutput* out);
   Status step_astasmc(time_us t, ControlOutput* out);
   Status step_hierarchical_dlmpc(time_us t, ControlOutput* out);
+  Status step_conventional_dlmpc(time_us t, ControlOutput* out);
   // Body-frame lumped disturbance estimate tau_d_hat for the prediction models and laws
   // (zero for observer kind none or before the first navigation sample).
   Vec5 disturbance_estimate() const { return observer_.tau_d_hat(); }
@@ -91,6 +95,7 @@ class FormationController {
   std::array<bool, kMaxNeighbours> have_neighbour_plan_{};
   AstasmcLaw astasmc_{};  // scheme (c) state
   Dlmpc dlmpc_{};
+  ConvDlmpc conv_{};
 };
 
 }  // namespace auv

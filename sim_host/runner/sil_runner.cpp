@@ -88,6 +88,12 @@ ControllerConfig controller_config(const Scenario& s, std::size_t i) {
   c.control_period = micros(s.control_period);
   c.nav_period = micros(s.nav_period);
   c.horizon = static_cast<std::uint8_t>(s.horizon);
+  c.conventional.lambda = to_real(s.conventional.lambda);
+  c.conventional.kp = to_real(s.conventional.kp);
+  c.conventional.kd = to_real(s.conventional.kd);
+  if (!parse_observer_kind(s.conventional.observer.c_str(), &c.conventional.observer_kind)) {
+    throw std::runtime_error("unknown observer kind " + s.conventional.observer);
+  }
   c.astasmc.lambda = to_real(s.astasmc.lambda);
   c.astasmc.mu = to_real(s.astasmc.mu);
   c.astasmc.alpha_init = to_real(s.astasmc.alpha_init);

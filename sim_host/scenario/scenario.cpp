@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "firmware/control/astasmc.hpp"
+#include "firmware/control/controller_config.hpp"
 #include "firmware/control/scheme.hpp"
 #include "firmware/core/config.hpp"
 #include "firmware/observer/observer_kind.hpp"
@@ -242,7 +243,30 @@ void read_astasmc(Reader r, AstasmcSettings* a) {
   r.finish();
 }
 
+// Optional [conventional_dlmpc]: every key optional, defaults = the firmware's gains.
+void read_conventional(Reader r, ConventionalSettings* c) {
+  if (r.has("lambda")) c->lambda = r.positive_vec5("lambda");
+  if (r.has("kp")) c->kp = r.positive_vec5("kp");
+  if (r.has("kd")) c->kd = r.positive_vec5("kd");
+  if (r.has("observer")) {
+    c->observer = r.string("observer");
+    ObserverKind kind;
+    if (!parse_observer_kind(c->observer.c_str(), &kind)) {
+      r.fail("observer", "unknown observer \"" + c->observer + "\"; expected one of: " +
+                             std::string(kObserverKindNames));
+    }
+  }
+  r.finish();
+}
+
 }  // namespace
+
+ConventionalSettings::ConventionalSettings() {
+  const ConventionalDlmpcSettings g{};
+  lambda = g.lambda.cast<double>();
+  kp = g.kp.cast<double>();
+  kd = g.kd.cast<double>();
+}
 
 AstasmcSettings::AstasmcSettings() {
   const AstasmcGains g = astasmc_gains_default();
@@ -435,6 +459,7 @@ Scenario load_scenario(const std::string& path) {
     t.finish();
   }
   if (r.has("astasmc")) read_astasmc(r.sub("astasmc"), &s.astasmc);
+  if (r.has("conventional_dlmpc")) read_conventional(r.sub("conventional_dlmpc"), &s.conventional);
   {
     Reader t = r.sub("formation");
     const toml::node& n = t.node("adjacency");

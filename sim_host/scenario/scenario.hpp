@@ -33,6 +33,13 @@ struct AstasmcSettings {
   AstasmcSettings();  // the firmware defaults
 };
 
+// Optional [conventional_dlmpc]: scheme (b)'s comparison-law gains and observer.
+struct ConventionalSettings {
+  Vec5d lambda, kp, kd;
+  std::string observer = "leso";
+  ConventionalSettings();  // the firmware defaults
+};
+
 struct Scenario {
   std::string file;  // where it was loaded from
   std::string name;
@@ -77,6 +84,7 @@ struct Scenario {
   std::string observer_kind = "fftes";
   double leso_bandwidth = 1.0;
   AstasmcSettings astasmc;  // optional [astasmc] table
+  ConventionalSettings conventional;  // optional [conventional_dlmpc] table
 
   // Optional [mpc] table: DLMPC solver settings (docs/scenario.md). Defaults = the firmware's.
   int mpc_max_sqp_iterations = 3;
