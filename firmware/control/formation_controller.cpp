@@ -6,6 +6,11 @@
 
 namespace auv {
 
+#if !defined(AUV_REAL_FLOAT)
+// Static memory of one vehicle's controller, all solver workspaces included (issue 4).
+static_assert(sizeof(FormationController) <= 64 * 1024, "controller exceeds 64 KiB");
+#endif
+
 Status FormationController::configure(const ControllerConfig& config) {
   const Status s = validate(config);
   if (s != Status::kOk) return s;

@@ -199,6 +199,7 @@ RunLog run_sil(const Scenario& s, const RunOptions& options) {
       for (std::size_t i = 0; i < n; ++i) {
         ControlOutput out;
         const Status st = controllers[i].step(t_us, &out);
+        if (options.on_controller_step) options.on_controller_step(i, controllers[i]);
         if (st != Status::kOk) {
           out.command.tau = Vec5::Zero();  // no command: thrusters idle
           out.diag.status = st;

@@ -13,6 +13,7 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <limits>
 
 #include "firmware/core/config.hpp"
 
@@ -101,9 +102,15 @@ BoxHalfspaceProjection<n> project_box_halfspace(const Eigen::Matrix<real_t, n, 1
     if (!(lam > prev)) lam = prev;
     if (!(lam < t)) lam = t;
     V u = clip_box<n>(V(z - lam * a), lo, hi);
-    // Rounding may leave a^T u a few ulps above b: move towards t, where phi(t) <= b holds.
-    for (int k = 0; k < 8 && a.dot(u) > b; ++k) {
-      lam = R(0.5) * (lam + t);
+    // Rounding may leave a^T u a few ulps above b: step lambda up by the residual (at least a
+    // few ulps), never past t, where phi(t) <= b holds.
+    const real_t ulp = std::numeric_limits<real_t>::epsilon();
+    for (int k = 0; k < 8 && a.dot(u) > b && free_aa > R(0); ++k) {
+      const real_t excess = a.dot(u) - b;
+      real_t step = excess / free_aa;
+      const real_t min_step = R(4) * ulp * (std::fabs(lam) + R(1)) * static_cast<real_t>(1 << k);
+      if (step < min_step) step = min_step;
+      lam = lam + step < t ? lam + step : t;
       u = clip_box<n>(V(z - lam * a), lo, hi);
     }
     if (a.dot(u) > b) {

@@ -80,6 +80,11 @@ class GaussNewtonSqp {
     if (!(lambda >= R(0)) || !std::isfinite(lambda)) lambda = 0;
     real_t rho = 0;
     int qp_left = s.max_qp_iterations;
+    // Levenberg-Marquardt damping: Gauss-Newton steps are too long where the residuals are
+    // large (start-up, tens of metres); mu grows when the line search has to cut the step and
+    // shrinks when the full step is accepted. It does not change the fixed point (du = 0).
+    const real_t mu0 = R(2) * d.r.maxCoeff();
+    w->mu = 0;
     bool converged = false;
     bool relaxed = false;
     real_t last_step = 0;
@@ -140,6 +145,11 @@ class GaussNewtonSqp {
       cost = cost_trial;
       linearise_cost(p, d, s, sol->u, sol->x, w);
       last_step = alpha * step;
+      if (alpha < R(1)) {
+        w->mu = w->mu > R(0) ? R(4) * w->mu : mu0;
+      } else {
+        w->mu = w->mu > R(1e-6) * mu0 ? R(0.25) * w->mu : R(0);
+      }
       if (exact && alpha == R(1) && last_step <= step_tol) {
         converged = true;
         break;
@@ -289,7 +299,7 @@ class GaussNewtonSqp {
     for (int k = 0; k < N; ++k) (*dx)[k + 1].noalias() = w.A[k] * (*dx)[k] + w.B[k] * du[k];
     X mu = w.qd[N].cwiseProduct((*dx)[N]) + w.qg[N];
     for (int k = N - 1; k >= 0; --k) {
-      (*g)[k] = R(2) * d.r.cwiseProduct(du[k]) + w.rg[k];
+      (*g)[k] = (R(2) * d.r + U::Constant(w.mu)).cwiseProduct(du[k]) + w.rg[k];
       (*g)[k].noalias() += w.B[k].transpose() * mu;
       if (k == 0) {
         (*g)[k] += lambda * d.a;
@@ -306,7 +316,7 @@ class GaussNewtonSqp {
     X dx = X::Zero();
     real_t v = lambda * d.a.dot(du[0]);
     for (int k = 0; k < N; ++k) {
-      v += du[k].dot(d.r.cwiseProduct(du[k])) + w.rg[k].dot(du[k]);
+      v += du[k].dot((d.r + U::Constant(R(0.5) * w.mu)).cwiseProduct(du[k])) + w.rg[k].dot(du[k]);
       X next;
       next.noalias() = w.A[k] * dx + w.B[k] * du[k];
       dx = next;
@@ -320,7 +330,7 @@ class GaussNewtonSqp {
   static bool riccati(const OcpData<D>& d, real_t lambda, OcpWorkspace<D>* w) {
     MXX P = w->qd[N].asDiagonal();
     X p = w->qg[N];
-    const U hu = R(2) * d.r;
+    const U hu = R(2) * d.r + U::Constant(w->mu);
     for (int k = N - 1; k >= 0; --k) {
       const MXX& A = w->A[k];
       const MXU& B = w->B[k];
@@ -547,6 +557,7 @@ class GaussNewtonSqp {
     }
     real_t lo = 0, hi = std::numeric_limits<real_t>::infinity();
     real_t lam = *lambda;
+    bool zero_tried = lam == R(0);
     for (int it = 0; it < 2 * s.max_qp_iterations + 2; ++it) {
       bool failed = false;
       const bool box_exact = box_qp(d, s, lam, left, w, &failed);
@@ -569,7 +580,10 @@ class GaussNewtonSqp {
       const real_t slope = d.a.dot(w->w_lambda[0]);
       real_t next = slope < R(0) ? lam - sv / slope : -R(1);
       const bool hi_finite = hi < std::numeric_limits<real_t>::infinity();
-      if (!(next > lo) || (hi_finite && !(next < hi)) || !std::isfinite(next)) {
+      if (!(next > lo) && lo == R(0) && !zero_tried) {
+        next = 0;  // the warm multiplier was too large: the constraint may be inactive now
+        zero_tried = true;
+      } else if (!(next > lo) || (hi_finite && !(next < hi)) || !std::isfinite(next)) {
         next = hi_finite ? R(0.5) * (lo + hi) : R(2) * lo + R(1);
       }
       if (next < R(0)) next = 0;

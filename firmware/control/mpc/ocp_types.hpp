@@ -69,7 +69,7 @@ struct OcpWorkspace {
   std::array<typename D::MXX, D::N> A_trial;
   std::array<typename D::MXU, D::N> B_trial;
   std::array<std::array<bool, D::NU>, D::N> fixed;
-  typename D::MUU huu0;  // masked H_uu of stage 0 (for the halfspace sensitivity)
+  real_t mu = 0;  // Levenberg-Marquardt damping added to the input Hessian (see gn_sqp.hpp)
 };
 
 }  // namespace auv

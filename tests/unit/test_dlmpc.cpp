@@ -1,0 +1,369 @@
+// Hierarchical DLMPC (issue 4): exact projection, solver optimality and feasibility, start-up
+// feasibility of the bounded Lyapunov constraints, warm start, literal-cost offset, closed loop.
+#include <algorithm>
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "firmware/control/backstepping.hpp"
+#include "firmware/control/mpc/box_halfspace_projection.hpp"
+#include "firmware/control/mpc/gn_sqp.hpp"
+#include "firmware/model/vehicle_params.hpp"
+#include "sim_host/metrics/metrics.hpp"
+#include "tests/support/dlmpc_instances.hpp"
+#include "tests/support/no_heap.hpp"
+#include "tests/support/random.hpp"
+
+using namespace auv;
+using test::Dims;
+using test::DlmpcInstance;
+using PositionSolver = GaussNewtonSqp<test::Dlmpc::PositionProblem>;
+using VelocitySolver = GaussNewtonSqp<test::Dlmpc::VelocityProblem>;
+
+namespace {
+
+constexpr bool kDouble = sizeof(real_t) == 8;
+// Feasibility promised by the solver: 1e-9 absolute in double, 1e-5 relative in float.
+double feas_tol(double scale) {
+  return kDouble ? 1e-9 : 1e-5 * (1.0 + scale);
+}
+
+// Instances along the paper scenario (scheme (a) weights), recorded once for all tests.
+const std::vector<DlmpcInstance>& instances() {
+  static const std::vector<DlmpcInstance> v =
+      test::record_instances("paper_dlmpc.toml", 60.0, 5, 20.0, 40);
+  return v;
+}
+
+SolverSettings to_convergence(SolverSettings s) {
+  s.max_sqp_iterations = 400;
+  s.max_qp_iterations = 20000;
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("projection onto box and halfspace is exact (against bisection and sampling)") {
+  sim::Rng rng(41);
+  int active = 0;
+  for (int n = 0; n < 3000; ++n) {
+    Vec5 lo, hi, z, a;
+    for (int i = 0; i < 5; ++i) {
+      const double c = rng.uniform(-2, 2), w = rng.uniform(0.05, 3);
+      lo[i] = static_cast<real_t>(c - w);
+      hi[i] = static_cast<real_t>(c + w);
+      z[i] = static_cast<real_t>(rng.uniform(-6, 6));
+      a[i] = rng.uniform(0, 1) < 0.15 ? R(0) : static_cast<real_t>(rng.uniform(-3, 3));
+    }
+    const real_t bmin = box_min_dot<5>(a, lo, hi);
+    const real_t bmax = -box_min_dot<5>(Vec5(-a), lo, hi);
+    const real_t b = static_cast<real_t>(
+        rng.uniform(static_cast<double>(bmin) - 0.5, static_cast<double>(bmax)));
+    BoxHalfspaceProjection<5> p;
+    {
+      test::NoHeapScope guard;
+      p = project_box_halfspace<5>(z, lo, hi, a, b);
+    }
+    const double scale = static_cast<double>(a.cwiseAbs().sum()) * 6.0;
+    for (int i = 0; i < 5; ++i) {
+      REQUIRE(p.u[i] >= lo[i]);
+      REQUIRE(p.u[i] <= hi[i]);
+    }
+    if (b < bmin) {
+      // Empty intersection: the box point minimising a^T u (the closest to satisfying it).
+      REQUIRE_FALSE(p.feasible);
+      REQUIRE(static_cast<double>(a.dot(p.u)) ==
+              Approx(static_cast<double>(bmin)).margin(feas_tol(scale)));
+      continue;
+    }
+    REQUIRE(p.feasible);
+    REQUIRE(static_cast<double>(a.dot(p.u) - b) <= feas_tol(scale));
+    // Independent reference: bisection on phi(lambda) = a^T clip(z - lambda a) in long double.
+    using LV = Eigen::Matrix<long double, 5, 1>;
+    const LV zl = z.cast<long double>(), al = a.cast<long double>();
+    const LV lol = lo.cast<long double>(), hil = hi.cast<long double>();
+    auto at = [&](long double lam) {
+      LV u = zl - lam * al;
+      for (int i = 0; i < 5; ++i) u[i] = std::min(std::max(u[i], lol[i]), hil[i]);
+      return u;
+    };
+    LV ref = at(0);
+    if (al.dot(ref) > static_cast<long double>(b)) {
+      ++active;
+      long double l0 = 0, l1 = 1;
+      while (al.dot(at(l1)) > static_cast<long double>(b)) l1 *= 2;
+      for (int it = 0; it < 200; ++it) {
+        const long double m = 0.5L * (l0 + l1);
+        (al.dot(at(m)) > static_cast<long double>(b) ? l0 : l1) = m;
+      }
+      ref = at(l1);
+    }
+    // The projection is unique; in double both agree to rounding of |z| ~ 6.
+    const double err = static_cast<double>((p.u.cast<long double>() - ref).cwiseAbs().maxCoeff());
+    REQUIRE(err <= (kDouble ? 1e-9 : 1e-4));
+    // And no sampled feasible point is closer to z.
+    for (int m = 0; m < 20; ++m) {
+      Vec5 y = test::random_vec5(rng, lo, hi);
+      if (a.dot(y) > b) continue;
+      REQUIRE((y - z).squaredNorm() >= (p.u - z).squaredNorm() - R(kDouble ? 1e-9 : 1e-3));
+    }
+  }
+  REQUIRE(active > 1000);  // the halfspace was active in a large share of the cases
+}
+
+TEST_CASE("bounded Lyapunov constraints are feasible at start-up and make V decrease") {
+  // Along the recorded start-up transient: the bounded virtual laws lie in box and halfspace
+  // (they satisfy (16') and (23') with equality), and the bounds are negative (V decreases).
+  int checked = 0;
+  for (const DlmpcInstance& in : instances()) {
+    if (in.t > 20.0) continue;
+    const OcpData<Dims>& pd = in.position_data;
+    const OcpData<Dims>& vd = in.velocity_data;
+    // Box and halfspace intersect: the best box point satisfies the halfspace.
+    REQUIRE(box_min_dot<5>(pd.a, pd.u_lo, pd.u_hi) <= pd.b);
+    REQUIRE(box_min_dot<5>(vd.a, vd.u_lo, vd.u_hi) <= vd.b + R(kDouble ? 1e-9 : 1e-4));
+    ++checked;
+  }
+  REQUIRE(checked > 100);
+
+  // The paper's unbounded (16) at the paper's initial state: infeasible in the velocity box
+  // (the bounded version above is feasible by construction).
+  sim::Scenario s = sim::load_scenario(test::scenario_path("paper_dlmpc.toml"));
+  const ControllerConfig c = sim::controller_config(s, 0);
+  const Vec5 eta = s.vehicles[0].eta0.cast<real_t>();
+  const ReferenceSample r = helix_reference(c.reference, 0);
+  const Vec5 e = pose_error(eta, Vec5(r.eta + c.offset));
+  const Vec5 l1e = c.gains.lambda1.cwiseProduct(e);
+  const Vec5 a = kinematics_J(eta).transpose() * l1e;
+  const real_t b_paper = -l1e.dot(c.gains.kp.cwiseProduct(e)) + l1e.dot(r.eta_dot);
+  REQUIRE(box_min_dot<5>(a, Vec5(-c.limits.nu_max), c.limits.nu_max) > b_paper);
+  const VirtualVelocity vv = position_virtual_law(eta, Vec5::Zero(), e, r.eta_dot, r.eta_ddot,
+                                                  c.gains.kp, c.limits.nu_max);
+  REQUIRE(vv.ff_fits);
+  REQUIRE(vv.scale > R(0));
+  REQUIRE(vv.scale < R(0.1));  // ~30 m errors: the feedback must be scaled by ~1/50
+  const real_t b_bounded = -vv.scale * l1e.dot(c.gains.kp.cwiseProduct(e)) + l1e.dot(r.eta_dot);
+  REQUIRE(static_cast<double>(a.dot(vv.nu) - b_bounded) <= feas_tol(1e3));
+  REQUIRE(-vv.scale * l1e.dot(c.gains.kp.cwiseProduct(e)) < R(0));
+}
+
+TEST_CASE("first input is feasible after one iteration from a poor warm start") {
+  sim::Rng rng(43);
+  int n = 0;
+  for (const DlmpcInstance& in : instances()) {
+    if (++n % 3 != 0) continue;
+    SolverSettings s = in.velocity_settings;
+    s.max_sqp_iterations = 1;
+    s.max_qp_iterations = 1;
+    OcpWorkspace<Dims> w;
+    OcpSolution<Dims> sol;
+    sol.valid = true;
+    sol.lambda = 0;
+    for (auto& u : sol.u)
+      u = test::random_vec5(rng, Vec5(-3 * in.velocity_data.u_hi), Vec5(3 * in.velocity_data.u_hi));
+    SolverStats st;
+    {
+      test::NoHeapScope guard;
+      st = VelocitySolver::solve(in.velocity_problem, in.velocity_data, s, &w, &sol);
+    }
+    REQUIRE(st.status != SolverStatus::kNumericalFailure);
+    const OcpData<Dims>& d = in.velocity_data;
+    for (int i = 0; i < 5; ++i) {
+      REQUIRE(sol.u[0][i] >= d.u_lo[i]);
+      REQUIRE(sol.u[0][i] <= d.u_hi[i]);
+    }
+    const double scale = static_cast<double>(d.a.cwiseAbs().dot(d.u_hi));
+    if (st.status != SolverStatus::kInfeasibleRelaxed) {
+      REQUIRE(static_cast<double>(d.a.dot(sol.u[0]) - d.b) <= feas_tol(scale));
+    }
+
+    SolverSettings sp = in.position_settings;
+    sp.max_sqp_iterations = 1;
+    sp.max_qp_iterations = 1;
+    OcpSolution<Dims> ps;
+    ps.valid = true;
+    for (auto& u : ps.u)
+      u = test::random_vec5(rng, Vec5(-3 * in.position_data.u_hi), Vec5(3 * in.position_data.u_hi));
+    const SolverStats pst =
+        PositionSolver::solve(in.position_problem, in.position_data, sp, &w, &ps);
+    REQUIRE(pst.status != SolverStatus::kNumericalFailure);
+    const OcpData<Dims>& pd = in.position_data;
+    const double pscale = static_cast<double>(pd.a.cwiseAbs().dot(pd.u_hi));
+    REQUIRE((ps.u[0] - clip_box<5>(ps.u[0], pd.u_lo, pd.u_hi)).cwiseAbs().maxCoeff() == 0);
+    if (pst.status != SolverStatus::kInfeasibleRelaxed) {
+      REQUIRE(static_cast<double>(pd.a.dot(ps.u[0]) - pd.b) <= feas_tol(pscale));
+    }
+  }
+}
+
+TEST_CASE("non-finite data gives a failure status and no output") {
+  const DlmpcInstance& in = instances().front();
+  OcpData<Dims> d = in.velocity_data;
+  d.x0[2] = std::numeric_limits<real_t>::quiet_NaN();
+  OcpWorkspace<Dims> w;
+  OcpSolution<Dims> sol = in.velocity_warm;
+  const SolverStats st =
+      VelocitySolver::solve(in.velocity_problem, d, in.velocity_settings, &w, &sol);
+  REQUIRE(st.status == SolverStatus::kNumericalFailure);
+  REQUIRE_FALSE(sol.valid);
+}
+
+// Local optimality checked independently of the solver's own KKT bookkeeping: no feasible
+// perturbation of the returned inputs lowers the NLP cost beyond second-order size.
+template <class Solver, class Problem>
+void check_kkt(const Problem& p, const OcpData<Dims>& d, const SolverSettings& s,
+               const OcpSolution<Dims>& warm, sim::Rng* rng, int* converged) {
+  OcpWorkspace<Dims> w;
+  OcpSolution<Dims> sol = warm;
+  const SolverStats st = Solver::solve(p, d, to_convergence(s), &w, &sol);
+  REQUIRE(st.status != SolverStatus::kNumericalFailure);
+  if (st.status != SolverStatus::kConverged) return;
+  ++*converged;
+  // Stationarity relative to the cost scale (gradient entries ~ cost / input scale).
+  const double gscale =
+      (1.0 + static_cast<double>(st.cost)) / static_cast<double>(d.u_hi.cwiseAbs().minCoeff());
+  REQUIRE(static_cast<double>(st.kkt_stationarity) <= (kDouble ? 1e-6 : 1e-2) * gscale);
+  // Complementarity: a positive multiplier only on the boundary of the halfspace (to the
+  // feasibility promise scaled by |a| |u|).
+  if (st.lambda > R(0)) {
+    const double scale = static_cast<double>(d.a.cwiseAbs().dot(d.u_hi.cwiseAbs()));
+    REQUIRE(std::fabs(static_cast<double>(d.a.dot(sol.u[0]) - d.b)) <=
+            (kDouble ? 1e-9 : 1e-4) * (1.0 + scale));
+  }
+  typename OcpDims<5, 5, 10>::XTraj x;
+  real_t c0 = 0;
+  REQUIRE(Solver::evaluate(p, d, s, sol.u, &x, &c0));
+  for (int m = 0; m < 20; ++m) {
+    OcpSolution<Dims> trial = sol;
+    const real_t eps = R(1e-4);
+    for (int k = 0; k < 10; ++k) {
+      for (int i = 0; i < 5; ++i) {
+        const real_t span = d.u_hi[i] - d.u_lo[i];
+        trial.u[k][i] += eps * span * static_cast<real_t>(rng->uniform(-1, 1));
+      }
+      trial.u[k] = clip_box<5>(trial.u[k], d.u_lo, d.u_hi);
+    }
+    if (d.a.dot(trial.u[0]) > d.b) continue;
+    real_t c1 = 0;
+    REQUIRE(Solver::evaluate(p, d, s, trial.u, &x, &c1));
+    // Second-order size of the change: cost * eps^2 (Hessian ~ cost / span^2).
+    REQUIRE(static_cast<double>(c1 - c0) >=
+            -(kDouble ? 1e-6 : 1e-2) * (1.0 + static_cast<double>(c0)));
+  }
+}
+
+TEST_CASE("KKT conditions hold at convergence (both layers, recorded instances)") {
+  sim::Rng rng(44);
+  int conv_p = 0, conv_v = 0, n = 0;
+  for (const DlmpcInstance& in : instances()) {
+    if (++n % 4 != 0) continue;
+    check_kkt<PositionSolver>(in.position_problem, in.position_data, in.position_settings,
+                              in.position_warm, &rng, &conv_p);
+    check_kkt<VelocitySolver>(in.velocity_problem, in.velocity_data, in.velocity_settings,
+                              in.velocity_warm, &rng, &conv_v);
+  }
+  const int tried = n / 4;
+  REQUIRE(conv_p >= tried * 9 / 10);
+  REQUIRE(conv_v >= tried * 9 / 10);
+}
+
+TEST_CASE("warm start lowers the iteration count") {
+  long warm_it = 0, cold_it = 0, wv = 0, cv = 0;
+  for (const DlmpcInstance& in : instances()) {
+    if (!in.position_warm.valid) continue;
+    OcpWorkspace<Dims> w;
+    OcpSolution<Dims> warm = in.velocity_warm, cold;
+    cold.valid = false;
+    const long a1 = VelocitySolver::solve(in.velocity_problem, in.velocity_data,
+                                          to_convergence(in.velocity_settings), &w, &warm)
+                        .qp_iterations;
+    const long a2 = VelocitySolver::solve(in.velocity_problem, in.velocity_data,
+                                          to_convergence(in.velocity_settings), &w, &cold)
+                        .qp_iterations;
+    warm_it += a1;
+    cold_it += a2;
+    wv += a1;
+    cv += a2;
+    OcpSolution<Dims> pw = in.position_warm, pc;
+    pc.valid = false;
+    warm_it += PositionSolver::solve(in.position_problem, in.position_data,
+                                     to_convergence(in.position_settings), &w, &pw)
+                   .qp_iterations;
+    cold_it += PositionSolver::solve(in.position_problem, in.position_data,
+                                     to_convergence(in.position_settings), &w, &pc)
+                   .qp_iterations;
+  }
+  INFO("warm " << warm_it << " cold " << cold_it << " velocity layer warm " << wv << " cold "
+               << cv);
+  REQUIRE(warm_it < cold_it);
+}
+
+TEST_CASE("literal |tau|^2_R input cost leaves a steady velocity offset, offset-free does not") {
+  // Velocity layer alone (Lyapunov halfspace switched off: a = 0), nominal model, paper Table 2
+  // weights Q2 = 100, R2 = 0.1, reference 0.55 m/s surge. The static optimum of
+  // 100 (u - 0.55)^2 + 0.1 ((70 + 100 u) u)^2 is u ~ 0.07 m/s: an offset ~ the speed itself.
+  const Model m = nominal_model(vehicle_params_set_a());
+  Vec5 ref = Vec5::Zero();
+  ref[0] = R(0.55);
+  double steady[2];
+  for (int literal = 0; literal < 2; ++literal) {
+    test::Dlmpc::VelocityProblem p;
+    p.h = R(0.1);
+    p.model = m;
+    p.q2 << R(100), R(100), R(100), R(10), R(10);
+    for (auto& r : p.nu_ref) r = ref;
+    OcpData<Dims> d;
+    for (auto& u : d.u_ref) u = literal ? Vec5(Vec5::Zero()) : Vec5(m.damping(ref));
+    d.r = Vec5::Constant(R(0.1));
+    d.u_lo = Vec5::Constant(R(-500));
+    d.u_hi = Vec5::Constant(R(500));
+    d.x_lo = Vec5::Constant(-std::numeric_limits<real_t>::infinity());
+    d.x_hi = Vec5::Constant(std::numeric_limits<real_t>::infinity());
+    d.a = Vec5::Zero();
+    d.b = R(1);
+    d.x0 = Vec5::Zero();
+    OcpWorkspace<Dims> w;
+    OcpSolution<Dims> sol;
+    for (int k = 0; k < 600; ++k) {  // 60 s closed loop on the nominal model
+      VelocitySolver::solve(p, d, to_convergence(SolverSettings{}), &w, &sol);
+      Vec5 next = d.x0;
+      REQUIRE(p.step(0, d.x0, sol.u[0], &next, nullptr, nullptr));
+      d.x0 = next;
+      VelocitySolver::shift(&sol);
+    }
+    steady[literal] = static_cast<double>(d.x0[0]);
+  }
+  REQUIRE(std::fabs(steady[0] - 0.55) <= (kDouble ? 1e-6 : 1e-3));
+  REQUIRE(0.55 - steady[1] > 0.3);
+}
+
+TEST_CASE("closed loop: scheme (a) converges in the paper scenario within limits and Lyapunov") {
+  sim::Scenario s = sim::load_scenario(test::scenario_path("paper_dlmpc.toml"));
+  s.duration = 120.0;
+  const sim::RunLog log = sim::run_sil(s);
+  const sim::Summary sum = sim::summarize(log);
+  REQUIRE(sum.convergence_time > 0);
+  REQUIRE(sum.convergence_time < 60.0);
+  REQUIRE(sum.force_violations == 0);
+  REQUIRE(sum.controller_faults == 0);
+  long fallback = 0;
+  for (const auto& row : log.steps) {
+    for (const auto& v : row) {
+      const StepDiagnostics& d = v.diag;
+      fallback += d.mpc_fallback ? 1 : 0;
+      // (16') and (23') hold for the applied first inputs (tolerance: feasibility promise
+      // scaled by |a| |u|, e.g. ~30 m * 2 m/s at start-up).
+      const double sp = 1.0 + std::fabs(static_cast<double>(d.v_p_rate_bound)) * 10;
+      const double sv = 1.0 + std::fabs(static_cast<double>(d.v_v_rate_bound)) * 10;
+      if (d.mpc_velocity.status != SolverStatus::kInfeasibleRelaxed) {
+        REQUIRE(static_cast<double>(d.v_v_rate_cmd - d.v_v_rate_bound) <= feas_tol(sv));
+      }
+      REQUIRE(static_cast<double>(d.v_p_rate_cmd - d.v_p_rate_bound) <= feas_tol(sp));
+      // Lyapunov decrease: the bound is -s e^T L1 Kp e <= 0, so V_p' <= 0 every step.
+      REQUIRE(d.v_p_rate_bound <= R(0));
+      REQUIRE(d.v_v_rate_bound <= R(0));
+    }
+  }
+  REQUIRE(fallback == 0);
+}
