@@ -19,3 +19,25 @@ foreach(src ${AUV_UNIT_TESTS})
     AUV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES LABELS unit)
 endforeach()
+
+# IPOPT cross-check of the DLMPC solver (issue 4): test-only dependency, double builds only.
+find_package(PkgConfig)
+if(PkgConfig_FOUND AND NOT AUV_REAL_FLOAT)
+  pkg_check_modules(IPOPT IMPORTED_TARGET ipopt)
+  if(IPOPT_FOUND)
+    add_executable(test_ipopt_agreement ipopt/test_ipopt_agreement.cpp)
+    target_link_libraries(test_ipopt_agreement PRIVATE auv_sim auv_no_heap Catch2::Catch2WithMain
+                          PkgConfig::IPOPT)
+    target_compile_definitions(test_ipopt_agreement PRIVATE AUV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    add_test(NAME test_ipopt_agreement COMMAND test_ipopt_agreement)
+    set_tests_properties(test_ipopt_agreement PROPERTIES LABELS ipopt)
+  endif()
+endif()
+
+# Google Benchmark timing suite (not tests: figures go to docs/solver.md).
+if(AUV_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_executable(bench_dlmpc bench/bench_dlmpc.cpp)
+  target_link_libraries(bench_dlmpc PRIVATE auv_sim benchmark::benchmark)
+  target_compile_definitions(bench_dlmpc PRIVATE AUV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()

@@ -44,7 +44,9 @@ struct RunOptions {
   bool progress = false;  // print a progress line on stderr (for runs longer than a second)
   // Called after every control step, e.g. for a live check; may be empty.
   std::function<void(const RunLog&)> on_step;
-  // Called right after vehicle i's controller stepped (e.g. to record solver instances).
+  // Called right before / after vehicle i's controller steps (e.g. to time the step or to
+  // record solver instances).
+  std::function<void(std::size_t)> on_controller_step_begin;
   std::function<void(std::size_t, const FormationController&)> on_controller_step;
 };
 

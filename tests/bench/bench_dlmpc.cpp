@@ -1,0 +1,129 @@
+// Timing of the hierarchical DLMPC (issue 4): per layer and per full control step, over the
+// paper scenario's recorded problem instances, at the default iteration cap and to convergence.
+// Figures and the command are in docs/solver.md. Each benchmark times every instance
+// individually (steady_clock around one solve) and reports median / p99 / max as counters.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <vector>
+
+#include "firmware/control/formation_controller.hpp"
+#include "firmware/control/mpc/gn_sqp.hpp"
+#include "tests/support/dlmpc_instances.hpp"
+
+using namespace auv;
+using test::Dims;
+using test::DlmpcInstance;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+const std::vector<DlmpcInstance>& instances() {
+  // Every control step of the first 30 s (start-up transient), every 10th after, 4 vehicles.
+  static const std::vector<DlmpcInstance> v =
+      test::record_instances("paper_dlmpc.toml", 120.0, 1, 30.0, 10);
+  return v;
+}
+
+void stats(benchmark::State& state, std::vector<double> us, std::vector<double> it) {
+  std::sort(us.begin(), us.end());
+  std::sort(it.begin(), it.end());
+  auto q = [](const std::vector<double>& v, double p) {
+    return v.empty() ? 0.0 : v[static_cast<std::size_t>(p * static_cast<double>(v.size() - 1))];
+  };
+  state.counters["n"] = static_cast<double>(us.size());
+  state.counters["median_us"] = q(us, 0.5);
+  state.counters["p99_us"] = q(us, 0.99);
+  state.counters["max_us"] = q(us, 1.0);
+  state.counters["it_median"] = q(it, 0.5);
+  state.counters["it_p99"] = q(it, 0.99);
+  state.counters["it_max"] = q(it, 1.0);
+}
+
+SolverSettings converge(SolverSettings s) {
+  s.max_sqp_iterations = 400;
+  s.max_qp_iterations = 20000;
+  return s;
+}
+
+// layer: 0 position, 1 velocity; cap: 0 default, 1 to convergence.
+void BM_Layer(benchmark::State& state) {
+  const int layer = static_cast<int>(state.range(0));
+  const bool full = state.range(1) != 0;
+  std::vector<double> us, it;
+  OcpWorkspace<Dims> w;
+  for (auto _ : state) {
+    us.clear();
+    it.clear();
+    for (const DlmpcInstance& in : instances()) {
+      SolverStats st;
+      const auto t0 = Clock::now();
+      if (layer == 0) {
+        OcpSolution<Dims> sol = in.position_warm;
+        const SolverSettings s = full ? converge(in.position_settings) : in.position_settings;
+        st = GaussNewtonSqp<test::Dlmpc::PositionProblem>::solve(in.position_problem,
+                                                                 in.position_data, s, &w, &sol);
+        benchmark::DoNotOptimize(sol);
+      } else {
+        OcpSolution<Dims> sol = in.velocity_warm;
+        const SolverSettings s = full ? converge(in.velocity_settings) : in.velocity_settings;
+        st = GaussNewtonSqp<test::Dlmpc::VelocityProblem>::solve(in.velocity_problem,
+                                                                 in.velocity_data, s, &w, &sol);
+        benchmark::DoNotOptimize(sol);
+      }
+      const auto t1 = Clock::now();
+      us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+      it.push_back(st.qp_iterations);
+    }
+  }
+  stats(state, us, it);
+}
+BENCHMARK(BM_Layer)
+    ->ArgsProduct({{0, 1}, {0, 1}})
+    ->ArgNames({"velocity_layer", "to_convergence"})
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
+
+// The whole FormationController::step (reference, both layers, data, diagnostics, broadcast)
+// inside a SIL run of the paper scenario, scheme (a): every vehicle, every step.
+void BM_FullStep(benchmark::State& state) {
+  const bool full = state.range(0) != 0;
+  std::vector<double> us, it;
+  for (auto _ : state) {
+    us.clear();
+    it.clear();
+    sim::Scenario s = sim::load_scenario(test::scenario_path("paper_dlmpc.toml"));
+    s.duration = 120.0;
+    if (full) {
+      s.mpc_max_sqp_iterations = 400;
+      s.mpc_max_qp_iterations = 20000;
+    }
+    Clock::time_point t0;
+    sim::RunOptions opt;
+    opt.on_controller_step_begin = [&](std::size_t) { t0 = Clock::now(); };
+    opt.on_controller_step = [&](std::size_t, const FormationController&) {
+      const auto t1 = Clock::now();
+      us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+    };
+    opt.on_step = [&](const sim::RunLog& log) {
+      for (const auto& v : log.steps.back()) it.push_back(v.diag.iterations);
+    };
+    sim::run_sil(s, opt);
+  }
+  stats(state, us, it);
+  state.counters["controller_bytes"] = static_cast<double>(sizeof(FormationController));
+  state.counters["dlmpc_bytes"] = static_cast<double>(sizeof(FormationController::Dlmpc));
+  state.counters["workspace_bytes"] = static_cast<double>(sizeof(OcpWorkspace<Dims>));
+}
+BENCHMARK(BM_FullStep)
+    ->Arg(0)
+    ->Arg(1)
+    ->ArgNames({"to_convergence"})
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
