@@ -5,6 +5,7 @@
 
 #include "firmware/control/astasmc.hpp"
 #include "firmware/control/formation_controller.hpp"
+#include "firmware/control/paper_config.hpp"
 #include "firmware/core/math.hpp"
 #include "firmware/model/vehicle_params.hpp"
 #include "firmware/reference/helix.hpp"
@@ -168,40 +169,32 @@ TEST_CASE("Neighbour state from a broadcast: nearest sample and its forward diff
 }
 
 TEST_CASE("FormationController runs ASTASMC without touching the heap") {
+  // The built-in paper configuration of vehicle 2 (receives from vehicle 1), scheme (c).
   ControllerConfig c;
+  REQUIRE(paper_controller_config(1, &c) == Status::kOk);
   c.scheme = Scheme::kAstasmc;
-  c.nominal = vehicle_params_set_a();
-  c.reference = helix_params_paper();
-  c.gains.kp << R(5), R(5), R(5), R(1), R(1);
-  c.gains.kv << R(3), R(3), R(3), R(1), R(1);
-  c.gains.lambda1 = Vec5::Ones();
-  c.gains.lambda2 = Vec5::Ones();
-  c.limits.nu_max << R(2), R(1.2), R(0.7), R(0.1), R(0.3);
-  c.limits.tau_max = kTauMax;
-  c.limits.z_min = R(-100);
-  c.limits.z_max = R(20);
-  c.limits.theta_max = R(0.5);
-  c.neighbours.count = 1;
-  c.neighbours.index[0] = 1;
-  c.neighbours.weight[0] = R(1);
+  REQUIRE(c.neighbours.count == 1);
   FormationController fc;
   TrajectoryBroadcast b;
-  b.vehicle_index = 1;
+  b.vehicle_index = c.neighbours.index[0];
   b.period = 100000;
   b.length = 11;
   NavSolution nav;
-  nav.eta << R(17), R(28), R(-2), R(0.08), R(2);
+  nav.eta = paper_initial_pose(1);
   ControlOutput out;
+  Status st[5];
   {
+    // Statuses are checked after the scope: Catch's reporting allocates.
     test::NoHeapScope guard;
-    REQUIRE(fc.configure(c) == Status::kOk);
-    REQUIRE(fc.on_nav(nav) == Status::kOk);
-    REQUIRE(fc.step(0, &out) == Status::kOk);  // no broadcast yet: leader term only
-    REQUIRE(fc.on_trajectory(b) == Status::kOk);
-    REQUIRE(fc.step(100000, &out) == Status::kOk);
+    st[0] = fc.configure(c);
+    st[1] = fc.on_nav(nav);
+    st[2] = fc.step(0, &out);  // no broadcast yet: leader term only
+    st[3] = fc.on_trajectory(b);
+    st[4] = fc.step(100000, &out);
   }
+  for (Status s : st) REQUIRE(s == Status::kOk);
   REQUIRE(out.diag.scheme == Scheme::kAstasmc);
-  for (int a = 0; a < 5; ++a) REQUIRE(std::fabs(out.command.tau[a]) <= kTauMax[a]);
+  for (int a = 0; a < 5; ++a) REQUIRE(std::fabs(out.command.tau[a]) <= c.limits.tau_max[a]);
 }
 
 TEST_CASE("Nominal single vehicle: sigma reaches its sliding band and the slot is tracked") {
