@@ -61,10 +61,9 @@ std::vector<std::string> csv_fields(const std::string& line) {
 
 TEST_CASE("Every available scheme converges in the paper scenario and breaks no force limit") {
   const Scenario base = load_scenario(kPaper);
-  // The paper's three schemes. The backstepping fallback is issue 2's and is left out: in
-  // the float build its bounded force law lands one float ulp above the box (500.000031 N,
-  // 5 samples), which this count rightly flags; reported to the lead, not loosened here.
-  const std::vector<std::string> schemes = paper_schemes();
+  // The paper's three schemes and the backstepping fallback (the comparison's extra row).
+  std::vector<std::string> schemes = paper_schemes();
+  schemes.push_back("backstepping");
   int ran = 0;
   for (const std::string& name : schemes) {
     const std::string why = scheme_unavailable_reason(base, name);
@@ -89,7 +88,7 @@ TEST_CASE("Every available scheme converges in the paper scenario and breaks no 
   }
   // Scheme (c) exists in every build from this branch on, so the test is never vacuous.
   REQUIRE(scheme_unavailable_reason(base, "astasmc").empty());
-  REQUIRE(ran >= 1);
+  REQUIRE(ran >= 2);
 }
 
 TEST_CASE("compare writes the folder; unavailable schemes are reported, never given numbers") {
