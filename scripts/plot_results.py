@@ -95,8 +95,15 @@ def main(argv):
         return 2
     folder = argv[1]
     quiet = "--quiet" in argv
-    names = [d for d in os.listdir(folder) if os.path.isdir(os.path.join(folder, d)) and d != "figures"]
-    names.sort(key=lambda s: (PAPER_ORDER.index(s) if s in PAPER_ORDER else 100, s))
+    # The schemes of this run are the rows of table.csv (stale folders of earlier runs with
+    # other --schemes are ignored); without a table, every sub-folder with a run.csv.
+    table = os.path.join(folder, "table.csv")
+    if os.path.exists(table):
+        with open(table) as f:
+            names = [line.split(",")[0] for line in f.read().splitlines()[1:] if line]
+    else:
+        names = [d for d in os.listdir(folder) if os.path.isdir(os.path.join(folder, d)) and d != "figures"]
+        names.sort(key=lambda s: (PAPER_ORDER.index(s) if s in PAPER_ORDER else 100, s))
     runs, missing = {}, []
     for s in names:
         csv = os.path.join(folder, s, "run.csv")
