@@ -61,10 +61,7 @@ if(PkgConfig_FOUND AND NOT AUV_REAL_FLOAT)
   endif()
 endif()
 
-# Google Benchmark timing suite (not tests: figures go to docs/solver.md).
+# Timing suite (Google Benchmark), not part of ctest: figures go to docs/ (tests/bench/).
 if(AUV_BUILD_BENCH)
-  find_package(benchmark REQUIRED)
-  add_executable(bench_dlmpc bench/bench_dlmpc.cpp)
-  target_link_libraries(bench_dlmpc PRIVATE auv_sim benchmark::benchmark)
-  target_compile_definitions(bench_dlmpc PRIVATE AUV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_subdirectory(bench)
 endif()
