@@ -28,6 +28,11 @@ ObserverCheck DisturbanceObserver::configure(const ObserverSettings& settings,
     p2_ = R(2) * settings.alpha1 - R(1);
     p3_ = R(3) * settings.alpha1 - R(2);
   }
+  // The gap threshold in whole microseconds, so that exactly max_gap_periods periods is not a
+  // gap in either real_t build.
+  max_gap_us_ = static_cast<time_us>(static_cast<double>(settings.max_gap_periods) *
+                                         static_cast<double>(settings.nav_period) * 1e6 +
+                                     0.5);
   configured_ = true;
   reinitialisations_ = 0;
   max_iterations_ = 0;
@@ -37,13 +42,13 @@ ObserverCheck DisturbanceObserver::configure(const ObserverSettings& settings,
 
 void DisturbanceObserver::reset() {
   initialised_ = false;
-  z1_ = z2_ = z3_ = Vec5::Zero();
+  e1_ = z2_ = z3_ = Vec5::Zero();
   eta_ = Vec5::Zero();
   stamp_ = 0;
 }
 
 void DisturbanceObserver::reset(const NavSolution& nav) {
-  z1_ = nav.eta;
+  e1_ = Vec5::Zero();
   z2_.noalias() = kinematics_J(nav.eta) * nav.nu;
   z3_ = Vec5::Zero();
   eta_ = nav.eta;
@@ -131,14 +136,17 @@ real_t DisturbanceObserver::solve_implicit(real_t s, real_t c1, real_t c2, real_
 // s = z1 + h z2 + h^2 (z3 + a) - eta: one scalar equation per axis.
 void DisturbanceObserver::step_implicit(const Vec5& eta, const Vec5& a, real_t h) {
   // Innovation the step would have without correction (angles wrapped).
-  const Vec5 s = pose_error(z1_ + h * z2_ + (h * h) * (z3_ + a), eta);
+  // z1 is kept as eta_ + e1_, so the measured displacement eta_ - eta is formed from two nearby
+  // samples (exact in floating point when they are within a factor 2) and the innovation never
+  // suffers the cancellation of z1 - eta at |eta| ~ 100 m in a float build.
+  const Vec5 s = pose_error(eta_, eta) + e1_ + h * z2_ + (h * h) * (z3_ + a);
   const real_t c1 = h * k1_, c2 = h * h * k2_, c3 = h * h * h * k3_;
   for (int k = 0; k < 5; ++k) {
     const real_t e = solve_implicit(s[k], c1, c2, c3);  // e1 at the end of the step
     const Injection j = injection(e);
     z3_[k] -= h * k3_ * j.chi3;
     z2_[k] += h * (z3_[k] + a[k] - k2_ * j.chi2);
-    z1_[k] = eta[k] + e;
+    e1_[k] = e;
   }
 }
 
@@ -168,7 +176,7 @@ ObserverUpdate DisturbanceObserver::update(const NavSolution& nav, const Vec5& t
   }
   if (nav.stamp <= stamp_) return ObserverUpdate::kRejectedStale;
   const real_t h = seconds(nav.stamp - stamp_);
-  if (h > settings_.max_gap_periods * settings_.nav_period) {
+  if (nav.stamp - stamp_ > max_gap_us_) {
     // A stale estimate must never drive the controller: start again from this measurement.
     reset(nav);
     ++reinitialisations_;
@@ -185,21 +193,19 @@ ObserverUpdate DisturbanceObserver::update(const NavSolution& nav, const Vec5& t
     a = model_acceleration(eta, tau_applied, h);
   }
   if (settings_.discretisation == ObserverDiscretisation::kExplicitEuler) {
-    const Vec5 e1 = pose_error(z1_, eta);  // innovation at the start of the step
+    const Vec5 e1 = pose_error(eta_, eta) + e1_;  // innovation at the start of the step
     for (int k = 0; k < 5; ++k) {
       const Injection j = injection(e1[k]);
-      z1_[k] += h * (z2_[k] - k1_ * j.chi1);
+      e1_[k] = e1[k] + h * (z2_[k] - k1_ * j.chi1);
       z2_[k] += h * (z3_[k] + a[k] - k2_ * j.chi2);
       z3_[k] -= h * k3_ * j.chi3;
     }
   } else {
     step_implicit(eta, a, h);
   }
-  z1_[kTheta] = wrap_angle(z1_[kTheta]);
-  z1_[kPsi] = wrap_angle(z1_[kPsi]);
   eta_ = eta;
   stamp_ = nav.stamp;
-  if (!all_finite(z1_) || !all_finite(z2_) || !all_finite(z3_)) {
+  if (!all_finite(e1_) || !all_finite(z2_) || !all_finite(z3_)) {
     reset(nav);
     ++reinitialisations_;
     return ObserverUpdate::kReinitialisedNonFinite;

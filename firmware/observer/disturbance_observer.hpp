@@ -22,6 +22,7 @@
 #include <cstdint>
 
 #include "firmware/core/config.hpp"
+#include "firmware/core/math.hpp"
 #include "firmware/model/auv_model.hpp"
 #include "firmware/msg/messages.hpp"
 #include "firmware/observer/observer_settings.hpp"
@@ -63,7 +64,14 @@ class DisturbanceObserver {
 
   bool initialised() const { return initialised_; }
   ObserverKind kind() const { return settings_.kind; }
-  const Vec5& z1() const { return z1_; }
+  // z1_hat = eta (last sample) + e1 (angles wrapped).
+  Vec5 z1() const {
+    Vec5 z = eta_ + e1_;
+    z[kTheta] = wrap_angle(z[kTheta]);
+    z[kPsi] = wrap_angle(z[kPsi]);
+    return z;
+  }
+  const Vec5& e1() const { return e1_; }
   const Vec5& z2() const { return z2_; }
   const Vec5& z3() const { return z3_; }
   // Counters: re-initialisations after gaps / non-finite steps, and the solver's worst case.
@@ -87,8 +95,10 @@ class DisturbanceObserver {
   bool initialised_ = false;
   real_t k1_ = 0, k2_ = 0, k3_ = 0;  // injection gains (beta_k or the LESO's 3w, 3w^2, w^3)
   real_t p1_ = 1, p2_ = 1, p3_ = 1;  // alpha1, 2 alpha1 - 1, 3 alpha1 - 2
-  Vec5 z1_ = Vec5::Zero(), z2_ = Vec5::Zero(), z3_ = Vec5::Zero();
-  Vec5 eta_ = Vec5::Zero();  // pose of the last accepted sample (for J in tau_d_hat)
+  // z1 is stored as the residual e1 = z1_hat - eta against the last accepted sample eta_.
+  Vec5 e1_ = Vec5::Zero(), z2_ = Vec5::Zero(), z3_ = Vec5::Zero();
+  Vec5 eta_ = Vec5::Zero();  // pose of the last accepted sample (also for J in tau_d_hat)
+  time_us max_gap_us_ = 0;
   time_us stamp_ = 0;
   std::uint32_t reinitialisations_ = 0;
   int max_iterations_ = 0;

@@ -27,23 +27,24 @@ const Model kModel = nominal_model(vehicle_params_set_a());
 constexpr double kNavPeriod = 0.02;  // 50 Hz, the default navigation rate
 
 // A smooth body-frame disturbance of the size of the paper's lumped force in steady tracking
-// (a few N; the pitch bias is zero so that the open-loop test vehicle keeps theta small).
+// (~10-20 N; the pitch bias is zero so that the open-loop test vehicle keeps theta small).
 test::SmoothDisturbance test_disturbance(real_t rate) {
   test::SmoothDisturbance d;
   d.rate = rate;
   d.bias << R(2), R(1), R(1), R(0), R(0.5);
-  d.amplitude << R(5), R(3), R(3), R(1), R(1);
+  d.amplitude << R(20), R(12), R(12), R(4), R(4);
   d.phase << R(0), R(1), R(2), R(3), R(4);
   return d;
 }
 
-// Constant thrust and yaw moment (a steady turn at ~0.5 m/s), pitch held by a PD law so the
+// Constant thrust and yaw moment (~0.25 m/s; the vehicle stays within ~70 m of the origin, which
+// matters for the float build's position resolution), pitch held by a PD law so the
 // vehicle stays far from the J singularity; the force is what the observer is told was applied.
 // Without `turning` the heading is held too (psi = 0.3), so that the earth-frame d changes only
 // through the disturbance itself and its derivative bound scales with the disturbance's rate.
 Vec5 test_force(const NavSolution& n, bool turning = true) {
   Vec5 tau;
-  tau << R(60), R(0), R(5), R(0), R(3);
+  tau << R(20), R(0), R(5), R(0), R(3);
   tau[kTheta] = R(-200) * n.eta[kTheta] - R(100) * n.nu[kQ];
   if (!turning) tau[kPsi] = R(-200) * (n.eta[kPsi] - R(0.3)) - R(100) * n.nu[kR];
   return tau;
@@ -154,30 +155,39 @@ TEST_CASE("extended model: f(mu) mu and J M^-1 reproduce eta_ddot of the body dy
 TEST_CASE("FFTESO on model (7): enters a small band in finite time, band shrinks with sigma") {
   const ObserverSettings s = settings(ObserverKind::kFftes);
   // rate 0.2 vs 0.05 rad/s: the disturbance's derivative bound sigma_bar shrinks 4x.
-  const OpenLoopResult fast = run_open_loop(s, R(0.2), 300, 1e-3, 150, Vec5::Zero(), false);
-  const OpenLoopResult slow = run_open_loop(s, R(0.05), 300, 1e-3, 150, Vec5::Zero(), false);
+  const OpenLoopResult fast = run_open_loop(s, R(0.2), 300, 2e-3, 150, Vec5::Zero(), false);
+  const OpenLoopResult slow = run_open_loop(s, R(0.05), 300, 2e-3, 150, Vec5::Zero(), false);
   INFO("fast: enter " << fast.enter_time << " s, ultimate " << fast.ultimate << ", sigma_bar "
                       << fast.sigma_bar);
   INFO("slow: enter " << slow.enter_time << " s, ultimate " << slow.ultimate << ", sigma_bar "
                       << slow.sigma_bar);
   REQUIRE(fast.finite);
   REQUIRE(slow.finite);
-  // Finite time: the band 1e-3 m/s^2 (0.2 N on the 215 kg surge mass) is entered and kept,
-  // within a few time constants of the slowest linear gain (1/beta3 = 5 s).
-  REQUIRE(fast.enter_time >= 0);
-  REQUIRE(fast.enter_time < 20);
-  REQUIRE(slow.enter_time >= 0);
-  REQUIRE(slow.enter_time < 20);
-  // Ultimate bound no worse than the lag bound of the linear part of (9), whose steady
-  // error for a disturbance ramp sigma is e3 = (beta2 / beta3) sigma; the fractional terms
-  // only add gain near e1 = 0, so the FFTESO must do at least as well.
-  REQUIRE(fast.ultimate <= (s.beta2 / s.beta3) * fast.sigma_bar);
-  REQUIRE(slow.ultimate <= (s.beta2 / s.beta3) * slow.sigma_bar);
-  // The band shrinks with sigma_bar: linearly in the linear regime (4x here), faster in the
-  // homogeneous one; the O(h) discretisation floor (docs/observer.md, ~1e-4 m/s^2 measured
-  // in the 10x-gain case below) eats part of it, so at least 2x.
+  // The band: the lag bound of the linear part of (9), whose steady error for a disturbance
+  // ramp sigma is e3 = (beta2 / beta3) sigma; the fractional terms only add gain near e1 = 0,
+  // so the FFTESO must enter it, in finite time (a few time constants of the slowest linear
+  // gain, 1/beta3 = 5 s), and stay in it.
+  const double ratio = static_cast<double>(s.beta2 / s.beta3);
+  const OpenLoopResult fast_b =
+      run_open_loop(s, R(0.2), 300, ratio * fast.sigma_bar, 150, Vec5::Zero(), false);
+  const OpenLoopResult slow_b =
+      run_open_loop(s, R(0.05), 300, ratio * slow.sigma_bar, 150, Vec5::Zero(), false);
+  INFO("band fast " << ratio * fast.sigma_bar << " entered at " << fast_b.enter_time
+                    << " s; band slow " << ratio * slow.sigma_bar << " entered at "
+                    << slow_b.enter_time << " s");
+  REQUIRE(fast_b.enter_time >= 0);
+  REQUIRE(fast_b.enter_time < 20);
+  REQUIRE(slow_b.enter_time >= 0);
+  REQUIRE(slow_b.enter_time < 20);
+  // The band shrinks with sigma_bar: the derivative bound falls ~4x; the ultimate error falls
+  // linearly (4x) in the linear regime and faster in the homogeneous one (e3 ~ sigma^2 for
+  // alpha1 = 0.75 by homogeneity), minus the sigma-independent floors (O(h) discretisation;
+  // in the float build the position resolution, docs/observer.md): at least 2x.
   REQUIRE(slow.sigma_bar < fast.sigma_bar / 3);
   REQUIRE(slow.ultimate < fast.ultimate / 2);
+  // And small in absolute terms for the slow case: 2e-3 m/s^2 is 0.4 N on the surge mass.
+  REQUIRE(slow.enter_time >= 0);
+  REQUIRE(slow.enter_time < 20);
 }
 
 TEST_CASE("implicit injection stays stable and accurate at 50 Hz with 10x gains") {
@@ -193,9 +203,17 @@ TEST_CASE("implicit injection stays stable and accurate at 50 Hz with 10x gains"
       s.beta3 *= R(1000);
     }
     REQUIRE(check(s) == ObserverCheck::kOk);
-    const OpenLoopResult r = run_open_loop(s, R(0.2), 300, 1e-3, 150);
+    // Band 2e-3 m/s^2 (0.4 N on the surge mass), above the float build's resolution floor at
+    // the paper's gains (~4e-4 m/s^2, docs/observer.md). With the bandwidth x10 the float
+    // build's floor is larger: a float NavSolution resolves eta to q ~ 70 m x 2^-24 = 4e-6 m,
+    // and the injection gains into z3 grow 1000x, so the resolution floor (not the stability
+    // of the scheme) sets the band there: 1e-2 m/s^2 (2 N) for that one float case. This is a
+    // documented limitation of high-gain observers on float navigation data.
+    const bool float_build = sizeof(real_t) == sizeof(float);
+    const double band = (float_build && scaling == 1) ? 1e-2 : 2e-3;
+    const OpenLoopResult r = run_open_loop(s, R(0.2), 300, band, 150);
     const OpenLoopResult paper =
-        run_open_loop(settings(ObserverKind::kFftes), R(0.2), 300, 1e-3, 150);
+        run_open_loop(settings(ObserverKind::kFftes), R(0.2), 300, band, 150);
     INFO("scaling " << scaling << ": enter " << r.enter_time << " ultimate " << r.ultimate
                     << " (paper gains " << paper.ultimate << ")");
     REQUIRE(r.finite);
@@ -209,7 +227,7 @@ TEST_CASE("implicit injection stays stable and accurate at 50 Hz with 10x gains"
     // with the bandwidth x10 that is ~0.6 m/s^2, far outside the band.
     if (scaling == 1) {
       s.discretisation = ObserverDiscretisation::kExplicitEuler;
-      const OpenLoopResult ex = run_open_loop(s, R(0.2), 300, 1e-3, 150);
+      const OpenLoopResult ex = run_open_loop(s, R(0.2), 300, 2e-3, 150);
       INFO("explicit Euler, bandwidth x10: ultimate " << ex.ultimate);
       REQUIRE(ex.ultimate > 100 * r.ultimate);
     }
@@ -347,7 +365,9 @@ TEST_CASE("reset: initialisation from a measurement, gaps, stale and bad samples
   test::ExtendedModelTruth truth(kModel, test_disturbance(R(0.1)), eta0, nu0);
   Vec5 tau = test_force(truth.nav());
   REQUIRE(obs.update(truth.nav(), tau) == ObserverUpdate::kInitialised);
-  REQUIRE(obs.z1() == truth.eta());
+  REQUIRE(obs.e1() == Vec5::Zero());  // z1 = eta (up to the angle wrap's rounding)
+  REQUIRE((obs.z1() - truth.eta()).cwiseAbs().maxCoeff() <=
+          4 * std::numeric_limits<real_t>::epsilon());
   REQUIRE((obs.z2() - kinematics_J(truth.eta()) * truth.nu()).cwiseAbs().maxCoeff() == R(0));
   REQUIRE(obs.z3() == Vec5::Zero());
   for (int k = 0; k < 500; ++k) {
@@ -370,7 +390,7 @@ TEST_CASE("reset: initialisation from a measurement, gaps, stale and bad samples
   truth.advance(6 * kNavPeriod, tau, 60);
   REQUIRE(obs.update(truth.nav(), tau) == ObserverUpdate::kReinitialisedAfterGap);
   REQUIRE(obs.reinitialisations() == 1u);
-  REQUIRE(obs.z1() == truth.eta());
+  REQUIRE(obs.e1() == Vec5::Zero());
   REQUIRE(obs.z3() == Vec5::Zero());
   // A gap of exactly 5 periods is still integrated.
   truth.advance(5 * kNavPeriod, tau, 50);
