@@ -55,11 +55,12 @@ std::vector<std::vector<double>> estimation_errors(const auv::sim::Scenario& s,
     for (std::size_t i = 0; i < n; ++i) {
       const auv::sim::VehicleSample& v = log.steps[k][i];
       const Vec5d tau_prev = k == 0 ? Vec5d::Zero() : log.steps[k - 1][i].tau_applied;
-      const auv::sim::PlantSpec& p = plants[i];
-      const Vec5d force = tau_prev + p.disturbance.force(log.t[k], v.nu);
-      const Vec5d nu_dot = p.model.nu_dot(v.eta, v.nu, force);
-      const Vec5d tau_d = nominal.mass.cwiseProduct(nu_dot) + nominal.coriolis(v.nu) +
-                          nominal.damping(v.nu) - tau_prev;
+      // The plant's own lumped force (4), at the logged true state, with the earlier force.
+      auv::sim::PlantState x;
+      x.eta = v.eta;
+      x.nu = v.nu;
+      const auv::sim::Plant plant(plants[i], x);
+      const Vec5d tau_d = plant.lumped_disturbance(nominal, log.t[k], tau_prev);
       const Vec5d d = auv::kinematics_J(v.eta) * tau_d.cwiseQuotient(nominal.mass);
       e[k][i] = (v.diag.d_hat.cast<double>() - d).norm();
     }
