@@ -20,3 +20,8 @@ foreach(src ${AUV_UNIT_TESTS})
   add_dependencies(${name} auv_sil)
   catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES LABELS unit)
 endforeach()
+
+# Timing (Google Benchmark), tests/bench/.
+if(AUV_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
