@@ -43,7 +43,7 @@ def main(csv_path, png_path):
     axes[-1].set_xlabel("t (s)")
     fig.suptitle("Lumped-disturbance estimation error per AUV (cf. paper Fig. 4)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(png_path, dpi=130)
+    fig.savefig(png_path, dpi=100)
 
 
 if __name__ == "__main__":

@@ -118,6 +118,7 @@ int main(int argc, char** argv) {
   double duration = -1;
   double band = 0.01;
   bool no_plot = false;
+  std::string python = "/usr/bin/python3";  // Debian's, which sees python3-matplotlib
   app.add_option("-s,--scenario", scenario_path, "Scenario file (TOML)")->capture_default_str();
   app.add_option("-o,--out", out_dir, "Results folder (created)")->capture_default_str();
   app.add_option("--scheme", scheme, "Override the scenario's controller scheme");
@@ -127,9 +128,22 @@ int main(int argc, char** argv) {
   app.add_option("--band", band, "Band for the time-to-band metric (docs/metrics.md)")
       ->capture_default_str();
   app.add_flag("--no-plot", no_plot, "Do not call the plotting script");
+  app.add_option("--python", python, "Python interpreter for the plot")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
   const std::vector<std::string> kind_list = split(kinds);
+  for (const std::string& kind : kind_list) {  // reject a misspelt kind before any run
+    auv::ObserverKind k;
+    if (!auv::parse_observer_kind(kind.c_str(), &k)) {
+      std::cerr << "error: --kinds: unknown observer \"" << kind
+                << "\"; expected one of: " << auv::kObserverKindNames << "\n";
+      return 2;
+    }
+  }
+  if (kind_list.empty()) {
+    std::cerr << "error: --kinds: no observer given\n";
+    return 2;
+  }
   std::vector<double> t;
   std::vector<std::vector<std::vector<double>>> errors;  // [kind][k][i]
   std::string scheme_used, name;
@@ -195,7 +209,7 @@ int main(int argc, char** argv) {
   const std::string png = (dir / "observer_errors.png").string();
   bool plotted = false;
   if (!no_plot) {
-    const std::string cmd = "/usr/bin/python3 '" + std::string(AUV_SOURCE_DIR) +
+    const std::string cmd = "'" + python + "' '" + std::string(AUV_SOURCE_DIR) +
                             "/scripts/plot_observers.py' '" + csv + "' '" + png + "'";
     plotted = std::system(cmd.c_str()) == 0;
     if (!plotted) std::cerr << "warning: plotting failed (" << cmd << "); table follows\n";

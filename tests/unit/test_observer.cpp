@@ -3,6 +3,7 @@
 // closed-loop agreement with the simulator's truth, and no heap use. docs/observer.md.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -523,4 +524,28 @@ TEST_CASE("scenario: observer.kind is optional, strict, and reaches the controll
   } catch (const sim::ScenarioError& e) {
     REQUIRE(std::string(e.what()).find("observer.knd") != std::string::npos);
   }
+}
+
+TEST_CASE("auv_observers prints its table even when plotting fails") {
+  const std::string exe =
+      std::string(AUV_SIL_EXE).substr(0, std::string(AUV_SIL_EXE).rfind('/')) + "/auv_observers";
+  const std::string out = "/tmp/auv_test_observers_out";
+  const std::string cmd = "'" + exe + "' --duration 20 --kinds fftes,leso --out " + out +
+                          " --python /nonexistent/python3 > " + out + ".txt 2>&1";
+  REQUIRE(std::system(cmd.c_str()) == 0);
+  std::ifstream in(out + ".txt");
+  std::stringstream buf;
+  buf << in.rdbuf();
+  const std::string text = buf.str();
+  INFO(text);
+  REQUIRE(text.find("warning: plotting failed") != std::string::npos);
+  REQUIRE(text.find("t_band") != std::string::npos);
+  REQUIRE(text.find("  fftes ") != std::string::npos);
+  REQUIRE(text.find("  leso ") != std::string::npos);
+  std::ifstream csv(out + "/backstepping/observer_errors.csv");
+  std::string header;
+  std::getline(csv, header);
+  REQUIRE(header ==
+          "t,fftes_auv1,fftes_auv2,fftes_auv3,fftes_auv4,leso_auv1,leso_auv2,leso_auv3,"
+          "leso_auv4");
 }
