@@ -549,3 +549,43 @@ TEST_CASE("auv_observers prints its table even when plotting fails") {
           "t,fftes_auv1,fftes_auv2,fftes_auv3,fftes_auv4,leso_auv1,leso_auv2,leso_auv3,"
           "leso_auv4");
 }
+
+TEST_CASE("FFTESO vs its stand-in baselines with an initial estimate error (model (7))") {
+  // The paper's claim for the added terms: faster convergence. They add gain mainly while
+  // |e1| is large, so the comparison starts the observers from a position estimate that is
+  // off by `offset` in x, y and z (the firmware itself resets from the measurement). Band 0.01
+  // as in Figure 4 (docs/metrics.md). Printed: `test_observer "FFTESO vs*" -s | grep offset`.
+  for (double offset : {0.5, 2.0, 5.0}) {
+    double t_band[3] = {0, 0, 0}, peak[3] = {0, 0, 0};
+    const ObserverKind kinds[3] = {ObserverKind::kFftes, ObserverKind::kFtesThirdOrder,
+                                   ObserverKind::kFtesHomogeneous};
+    for (int o = 0; o < 3; ++o) {
+      Vec5 eta0, nu0;
+      eta0 << R(0), R(0), R(-10), R(0.05), R(0.3);
+      nu0 << R(0.3), R(0), R(0), R(0), R(0);
+      test::ExtendedModelTruth truth(kModel, test_disturbance(R(0.05)), eta0, nu0);
+      DisturbanceObserver obs;
+      REQUIRE(obs.configure(settings(kinds[o]), kModel) == ObserverCheck::kOk);
+      NavSolution start = truth.nav();
+      start.eta[kX] += static_cast<real_t>(offset);
+      start.eta[kY] -= static_cast<real_t>(offset);
+      start.eta[kZ] += static_cast<real_t>(offset);
+      obs.reset(start);
+      Vec5 tau = test_force(truth.nav());
+      for (int k = 1; k <= 15000; ++k) {
+        truth.advance(kNavPeriod, tau, 10);
+        obs.update(truth.nav(), tau);
+        tau = test_force(truth.nav());
+        const double e = static_cast<double>((obs.d_hat() - truth.d()).norm());
+        peak[o] = std::max(peak[o], e);
+        if (!(e <= 0.01)) t_band[o] = truth.t();
+      }
+    }
+    INFO("offset " << offset << " m: t_band fftes " << t_band[0] << " s (peak " << peak[0]
+                   << "), ftes_third_order " << t_band[1] << " s (peak " << peak[1]
+                   << "), ftes_homogeneous " << t_band[2] << " s (peak " << peak[2] << ")");
+    REQUIRE(t_band[0] < 300);
+    REQUIRE(t_band[0] < t_band[1]);
+    REQUIRE(t_band[0] < t_band[2]);
+  }
+}
