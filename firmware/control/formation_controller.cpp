@@ -138,6 +138,7 @@ Status FormationController::step_astasmc(time_us t, ControlOutput* out) {
   StepDiagnostics& d = out->diag;
   d = StepDiagnostics{};
   d.scheme = Scheme::kAstasmc;
+  d.d_hat = observer_.d_hat();  // reported for Figure 4; ASTASMC does not use it
   d.eta_error = pose_error(nav_.eta, in.eta_ir);
   // The velocity the law asks for one step ahead (ASTASMC has no velocity layer).
   d.nu_desired = nav_.nu + seconds(config_.control_period) * a.nu_dot_cmd;

@@ -169,6 +169,15 @@ int main(int argc, char** argv) {
     }
     t = log.t;
     errors.push_back(estimation_errors(s, log));
+    // A scheme that does not fill StepDiagnostics::d_hat would silently compare zero with d.
+    bool any_estimate = false;
+    for (const auto& row : log.steps) {
+      for (const auv::sim::VehicleSample& v : row) any_estimate |= !v.diag.d_hat.isZero(0);
+    }
+    if (kind != "none" && !any_estimate) {
+      std::cerr << "warning: scheme '" << s.scheme << "' reports no d_hat (StepDiagnostics::d_hat)"
+                << " with observer '" << kind << "': its errors below are ||d||\n";
+    }
     scheme_used = s.scheme;
     name = s.name;
     n = s.vehicles.size();
@@ -236,9 +245,20 @@ int main(int argc, char** argv) {
     } else {
       std::snprintf(tb, sizeof tb, "%10s", "never");
     }
-    std::printf("  %-18s %s %12.3e %12.3e %12.3e  ", r.kind.c_str(), tb, r.rms_after, r.peak,
-                r.peak_after_10);
-    for (double ti : r.t_band_i) std::printf(" %6.1f", ti);
+    char rms[32];
+    if (r.entered) {
+      std::snprintf(rms, sizeof rms, "%12.3e", r.rms_after);
+    } else {
+      std::snprintf(rms, sizeof rms, "%12s", "-");
+    }
+    std::printf("  %-18s %s %s %12.3e %12.3e  ", r.kind.c_str(), tb, rms, r.peak, r.peak_after_10);
+    for (double ti : r.t_band_i) {
+      if (std::isnan(ti)) {
+        std::printf("  never");
+      } else {
+        std::printf(" %6.1f", ti);
+      }
+    }
     std::printf("\n");
   }
   std::printf("\n  results written to %s%s\n", csv.c_str(), plotted ? (" and " + png).c_str() : "");
