@@ -130,9 +130,10 @@ real_t DisturbanceObserver::solve_implicit(real_t s, real_t c1, real_t c2, real_
 }
 
 // One backward-Euler step in the injection: with e = e1 at the end of the step,
-//   z3+ = z3 - h k3 chi3(e),  z2+ = z2 + h (z3+ + a - k2 chi2(e)),  z1+ = z1 + h (z2+ - k1
-//   chi1(e)),
-// and e = z1+ - eta, which gives e + h k1 chi1(e) + h^2 k2 chi2(e) + h^3 k3 chi3(e) = s with
+//   z3+ = z3 - h k3 chi3(e),
+//   z2+ = z2 + h (z3+ + a - k2 chi2(e)),
+//   z1+ = z1 + h (z2+ - k1 chi1(e)),   e = z1+ - eta,
+// which gives e + h k1 chi1(e) + h^2 k2 chi2(e) + h^3 k3 chi3(e) = s with
 // s = z1 + h z2 + h^2 (z3 + a) - eta: one scalar equation per axis.
 void DisturbanceObserver::step_implicit(const Vec5& eta, const Vec5& a, real_t h) {
   // Innovation the step would have without correction (angles wrapped).
