@@ -55,11 +55,12 @@ std::vector<std::vector<double>> estimation_errors(const auv::sim::Scenario& s,
     for (std::size_t i = 0; i < n; ++i) {
       const auv::sim::VehicleSample& v = log.steps[k][i];
       const Vec5d tau_prev = k == 0 ? Vec5d::Zero() : log.steps[k - 1][i].tau_applied;
-      const auv::sim::PlantSpec& p = plants[i];
-      const Vec5d force = tau_prev + p.disturbance.force(log.t[k], v.nu);
-      const Vec5d nu_dot = p.model.nu_dot(v.eta, v.nu, force);
-      const Vec5d tau_d = nominal.mass.cwiseProduct(nu_dot) + nominal.coriolis(v.nu) +
-                          nominal.damping(v.nu) - tau_prev;
+      // The plant's own lumped force (4), at the logged true state, with the earlier force.
+      auv::sim::PlantState x;
+      x.eta = v.eta;
+      x.nu = v.nu;
+      const auv::sim::Plant plant(plants[i], x);
+      const Vec5d tau_d = plant.lumped_disturbance(nominal, log.t[k], tau_prev);
       const Vec5d d = auv::kinematics_J(v.eta) * tau_d.cwiseQuotient(nominal.mass);
       e[k][i] = (v.diag.d_hat.cast<double>() - d).norm();
     }
@@ -117,6 +118,7 @@ int main(int argc, char** argv) {
   double duration = -1;
   double band = 0.01;
   bool no_plot = false;
+  std::string python = "/usr/bin/python3";  // Debian's, which sees python3-matplotlib
   app.add_option("-s,--scenario", scenario_path, "Scenario file (TOML)")->capture_default_str();
   app.add_option("-o,--out", out_dir, "Results folder (created)")->capture_default_str();
   app.add_option("--scheme", scheme, "Override the scenario's controller scheme");
@@ -126,9 +128,22 @@ int main(int argc, char** argv) {
   app.add_option("--band", band, "Band for the time-to-band metric (docs/metrics.md)")
       ->capture_default_str();
   app.add_flag("--no-plot", no_plot, "Do not call the plotting script");
+  app.add_option("--python", python, "Python interpreter for the plot")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
   const std::vector<std::string> kind_list = split(kinds);
+  for (const std::string& kind : kind_list) {  // reject a misspelt kind before any run
+    auv::ObserverKind k;
+    if (!auv::parse_observer_kind(kind.c_str(), &k)) {
+      std::cerr << "error: --kinds: unknown observer \"" << kind
+                << "\"; expected one of: " << auv::kObserverKindNames << "\n";
+      return 2;
+    }
+  }
+  if (kind_list.empty()) {
+    std::cerr << "error: --kinds: no observer given\n";
+    return 2;
+  }
   std::vector<double> t;
   std::vector<std::vector<std::vector<double>>> errors;  // [kind][k][i]
   std::string scheme_used, name;
@@ -154,6 +169,15 @@ int main(int argc, char** argv) {
     }
     t = log.t;
     errors.push_back(estimation_errors(s, log));
+    // A scheme that does not fill StepDiagnostics::d_hat would silently compare zero with d.
+    bool any_estimate = false;
+    for (const auto& row : log.steps) {
+      for (const auv::sim::VehicleSample& v : row) any_estimate |= !v.diag.d_hat.isZero(0);
+    }
+    if (kind != "none" && !any_estimate) {
+      std::cerr << "warning: scheme '" << s.scheme << "' reports no d_hat (StepDiagnostics::d_hat)"
+                << " with observer '" << kind << "': its errors below are ||d||\n";
+    }
     scheme_used = s.scheme;
     name = s.name;
     n = s.vehicles.size();
@@ -194,7 +218,7 @@ int main(int argc, char** argv) {
   const std::string png = (dir / "observer_errors.png").string();
   bool plotted = false;
   if (!no_plot) {
-    const std::string cmd = "/usr/bin/python3 '" + std::string(AUV_SOURCE_DIR) +
+    const std::string cmd = "'" + python + "' '" + std::string(AUV_SOURCE_DIR) +
                             "/scripts/plot_observers.py' '" + csv + "' '" + png + "'";
     plotted = std::system(cmd.c_str()) == 0;
     if (!plotted) std::cerr << "warning: plotting failed (" << cmd << "); table follows\n";
@@ -221,9 +245,20 @@ int main(int argc, char** argv) {
     } else {
       std::snprintf(tb, sizeof tb, "%10s", "never");
     }
-    std::printf("  %-18s %s %12.3e %12.3e %12.3e  ", r.kind.c_str(), tb, r.rms_after, r.peak,
-                r.peak_after_10);
-    for (double ti : r.t_band_i) std::printf(" %6.1f", ti);
+    char rms[32];
+    if (r.entered) {
+      std::snprintf(rms, sizeof rms, "%12.3e", r.rms_after);
+    } else {
+      std::snprintf(rms, sizeof rms, "%12s", "-");
+    }
+    std::printf("  %-18s %s %s %12.3e %12.3e  ", r.kind.c_str(), tb, rms, r.peak, r.peak_after_10);
+    for (double ti : r.t_band_i) {
+      if (std::isnan(ti)) {
+        std::printf("  never");
+      } else {
+        std::printf(" %6.1f", ti);
+      }
+    }
     std::printf("\n");
   }
   std::printf("\n  results written to %s%s\n", csv.c_str(), plotted ? (" and " + png).c_str() : "");
