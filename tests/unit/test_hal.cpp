@@ -1,0 +1,195 @@
+// HAL backends (issue 6): in-memory bus, userspace hub bus (real sockets between threads),
+// SocketCAN (opens where the kernel has CAN, reports why not where it has not).
+#include <errno.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+#include <cstring>
+#include <thread>
+
+#include "hal/clock.hpp"
+#include "hal/linux/hub_bus.hpp"
+#include "hal/linux/linux_clock.hpp"
+#include "hal/linux/socketcan_bus.hpp"
+#include "hal/mem/mem_bus.hpp"
+#include "tests/support/no_heap.hpp"
+
+using namespace auv;
+using namespace auv::hal;
+
+namespace {
+
+can::CanFrame frame(std::uint32_t id, std::uint8_t len, std::uint8_t fill, bool fd = true) {
+  can::CanFrame f;
+  f.id = id;
+  f.fd = fd;
+  f.len = len;
+  for (std::size_t k = 0; k < len; ++k) f.data[k] = static_cast<std::uint8_t>(fill + k);
+  return f;
+}
+
+std::uint64_t now() {
+  return MonotonicClock{}.now_us();
+}
+
+}  // namespace
+
+TEST_CASE("memory bus: broadcast to the other ports in order, filters, overflow, no heap") {
+  auto bus = std::make_unique<MemBus<3, 4>>();
+  bus->set_time(1234);
+  const CanFilter only_0x100[] = {{0x100, 0x7F0}};
+  REQUIRE(bus->port(2).set_filters(only_0x100, 1));
+  {
+    test::NoHeapScope guard;
+    REQUIRE(bus->port(0).send(frame(0x101, 8, 1), 0) == SendResult::kSent);
+    REQUIRE(bus->port(0).send(frame(0x201, 8, 2), 0) == SendResult::kSent);
+    REQUIRE(bus->port(0).send(frame(0x102, 9, 3), 0) == SendResult::kError);  // 9: invalid FD len
+  }
+  can::CanFrame f;
+  REQUIRE(bus->port(0).receive(&f, 0) == RecvResult::kTimeout);  // never back to the sender
+  REQUIRE(bus->port(1).receive(&f, 0) == RecvResult::kFrame);
+  REQUIRE(f.id == 0x101);
+  REQUIRE(f.stamp_us == 1234);
+  REQUIRE(bus->port(1).receive(&f, 0) == RecvResult::kFrame);
+  REQUIRE(f.id == 0x201);
+  REQUIRE(bus->port(2).receive(&f, 0) == RecvResult::kFrame);
+  REQUIRE(f.id == 0x101);
+  REQUIRE(bus->port(2).receive(&f, 0) == RecvResult::kTimeout);  // 0x201 filtered out
+  for (int k = 0; k < 6; ++k) bus->port(0).send(frame(0x100, 1, 0), 0);
+  REQUIRE(bus->port(1).pending() == 4);
+  REQUIRE(bus->port(1).stats().rx_overflow == 2);  // a full ring drops, like a controller
+  REQUIRE(bus->port(0).stats().tx_error == 1);
+}
+
+TEST_CASE("lockstep clock never runs backwards") {
+  LockstepClock c;
+  c.advance_to(100);
+  c.advance_to(50);
+  REQUIRE(c.now_us() == 100);
+}
+
+TEST_CASE("wire format of the userspace bus: round trip and rejection of bad packets") {
+  const can::CanFrame f = frame(0x123, 64, 7);
+  const WireFrame w = to_wire(f);
+  can::CanFrame g;
+  REQUIRE(from_wire(&w, sizeof w, &g));
+  REQUIRE(g.id == f.id);
+  REQUIRE(g.len == 64);
+  REQUIRE(g.fd);
+  REQUIRE(std::memcmp(g.data.data(), f.data.data(), 64) == 0);
+  REQUIRE_FALSE(from_wire(&w, sizeof w - 1, &g));
+  WireFrame bad = w;
+  bad.magic = 0;
+  REQUIRE_FALSE(from_wire(&bad, sizeof bad, &g));
+  bad = w;
+  bad.len = 50;
+  REQUIRE_FALSE(from_wire(&bad, sizeof bad, &g));
+  bad = w;
+  bad.flags = 0;  // classic with 64 bytes
+  REQUIRE_FALSE(from_wire(&bad, sizeof bad, &g));
+}
+
+TEST_CASE("hub bus: one total order to every other client, filters, timestamps") {
+  const std::string name = "test_hal_" + std::to_string(getpid());
+  volatile bool stop = false;
+  std::thread hub([&] { run_hub(name, &stop, false); });
+  HubBus a, b, c;
+  REQUIRE(a.open(name, now() + 2000000));
+  REQUIRE(b.open(name, now() + 2000000));
+  REQUIRE(c.open(name, now() + 2000000));
+  usleep(50000);  // let the hub accept all three
+  const CanFilter only_0x200[] = {{0x200, 0x700}};
+  REQUIRE(c.set_filters(only_0x200, 1));
+  for (int k = 0; k < 100; ++k) {
+    REQUIRE(a.send(frame(k % 2 ? 0x201 : 0x101, 8, static_cast<std::uint8_t>(k)), now() + 100000) ==
+            SendResult::kSent);
+  }
+  const std::uint64_t before = realtime_us();
+  for (int k = 0; k < 100; ++k) {
+    can::CanFrame f;
+    REQUIRE(b.receive(&f, now() + 2000000) == RecvResult::kFrame);
+    REQUIRE(f.data[0] == k);  // order kept
+    REQUIRE(f.stamp_us + 5000000 > before);
+  }
+  for (int k = 1; k < 100; k += 2) {
+    can::CanFrame f;
+    REQUIRE(c.receive(&f, now() + 2000000) == RecvResult::kFrame);
+    REQUIRE(f.id == 0x201);
+    REQUIRE(f.data[0] == k);
+  }
+  can::CanFrame f;
+  REQUIRE(a.receive(&f, now() + 100000) == RecvResult::kTimeout);  // nothing echoed back
+  REQUIRE(c.receive(&f, now() + 100000) == RecvResult::kTimeout);
+  stop = true;
+  hub.join();
+}
+
+TEST_CASE("hub bus: send reports timeout when the peer never reads, error when it is gone") {
+  // A fake hub that accepts and never reads: the client's queue fills, send waits until its
+  // deadline and reports kTimeout (not a hang, not an error).
+  const std::string name = "test_hal_full_" + std::to_string(getpid());
+  const int listener = socket(AF_UNIX, SOCK_SEQPACKET, 0);
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  const std::string path = hub_address(name);
+  std::memcpy(addr.sun_path, path.data(), path.size());
+  REQUIRE(bind(listener, reinterpret_cast<sockaddr*>(&addr),
+               static_cast<socklen_t>(offsetof(sockaddr_un, sun_path) + path.size())) == 0);
+  REQUIRE(listen(listener, 4) == 0);
+  HubBus a;
+  REQUIRE(a.open(name, now() + 1000000));
+  const int peer = accept(listener, nullptr, nullptr);
+  REQUIRE(peer >= 0);
+  SendResult r = SendResult::kSent;
+  int sent = 0;
+  while (r == SendResult::kSent && sent < 1000000) {
+    r = a.send(frame(0x100, 64, 0), now() + 20000);
+    if (r == SendResult::kSent) ++sent;
+  }
+  REQUIRE(r == SendResult::kTimeout);
+  REQUIRE(a.stats().tx_timeout == 1);
+  REQUIRE(a.stats().tx == static_cast<std::uint64_t>(sent));
+  close(peer);
+  close(listener);
+  // The peer is gone: sending is an error now, and receiving reports it too.
+  SendResult after = SendResult::kSent;
+  for (int k = 0; k < 10 && after != SendResult::kError; ++k) after = a.send(frame(0x100, 8, 0), 0);
+  REQUIRE(after == SendResult::kError);
+  can::CanFrame f;
+  REQUIRE(a.receive(&f, now() + 100000) == RecvResult::kError);
+}
+
+TEST_CASE("SocketCAN: opens where the kernel has CAN, else says why") {
+  SocketCanBus bus;
+  if (!bus.open("vcan0")) {
+    // This machine's kernel: AF_CAN is not supported, or there is no vcan0.
+    INFO(bus.error());
+    REQUIRE((bus.error().find("socket(PF_CAN)") != std::string::npos ||
+             bus.error().find("vcan0") != std::string::npos));
+    can::CanFrame f;
+    REQUIRE(bus.send(frame(0x100, 8, 0), 0) == SendResult::kError);
+    REQUIRE(bus.receive(&f, 0) == RecvResult::kError);
+    return;
+  }
+  // With vcan0 (e.g. inside scripts/vcan_vm): a second socket sees our FD and classic frames
+  // with kernel time stamps, and kernel filters apply.
+  SocketCanBus rx;
+  REQUIRE(rx.open("vcan0"));
+  const CanFilter only_0x123[] = {{0x123, 0x7FF}};
+  REQUIRE(rx.set_filters(only_0x123, 1));
+  REQUIRE(bus.send(frame(0x122, 8, 1, false), now() + 100000) == SendResult::kSent);
+  REQUIRE(bus.send(frame(0x123, 64, 2, true), now() + 100000) == SendResult::kSent);
+  REQUIRE(bus.send(frame(0x123, 8, 3, false), now() + 100000) == SendResult::kSent);
+  can::CanFrame f;
+  REQUIRE(rx.receive(&f, now() + 1000000) == RecvResult::kFrame);
+  REQUIRE(f.fd);
+  REQUIRE(f.len == 64);
+  REQUIRE(f.data[0] == 2);
+  REQUIRE(f.stamp_us > 0);
+  REQUIRE(rx.receive(&f, now() + 1000000) == RecvResult::kFrame);
+  REQUIRE_FALSE(f.fd);
+  REQUIRE(f.data[0] == 3);
+  REQUIRE(rx.receive(&f, now() + 100000) == RecvResult::kTimeout);
+}
