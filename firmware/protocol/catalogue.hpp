@@ -253,7 +253,7 @@ constexpr bool catalogue_consistent() {
     const MessageDef& d = kCatalogue[k];
     if (static_cast<std::size_t>(d.kind) != k) return false;
     if (!signals_fit(d.signals, d.signal_count, d.fixed_bytes)) return false;
-    if (d.group != nullptr && !signals_fit(d.group, d.group_count, d.group_bytes)) return false;
+    if (d.group_count > 0 && !signals_fit(d.group, d.group_count, d.group_bytes)) return false;
     if (d.fixed_bytes + static_cast<std::size_t>(d.group_bytes) * d.group_max > kMaxPayloadBytes)
       return false;
   }
