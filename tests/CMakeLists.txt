@@ -45,3 +45,13 @@ if(AUV_VCAN_VM_TEST)
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(can_sil_vcan_vm PROPERTIES LABELS "can;vm" TIMEOUT 900)
 endif()
+
+# Timing of the CAN protocol and the app's period (issue 6): figures in docs/protocol.md.
+if(AUV_BUILD_BENCH)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_executable(bench_can bench/bench_can.cpp)
+    target_link_libraries(bench_can PRIVATE auv_can_host benchmark::benchmark)
+    target_compile_definitions(bench_can PRIVATE AUV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  endif()
+endif()
