@@ -18,6 +18,9 @@ ip -details link show vcan0 | head -1
 candump_pid=$!
 sleep 0.5
 
+echo "== HAL SocketCAN backend on vcan0 (FD + classic, kernel filters, time stamps, SO_RXQ_OVFL)"
+"$build/tests/test_hal" -w NoTests "SocketCAN backend*"
+
 echo "== multi-process SIL on vcan0 (CAN FD)"
 t0=$SECONDS
 bash "$src/tests/can/multiprocess_sil.sh" "$build" "$src" socketcan:vcan0

@@ -161,7 +161,7 @@ TEST_CASE("hub bus: send reports timeout when the peer never reads, error when i
   REQUIRE(a.receive(&f, now() + 100000) == RecvResult::kError);
 }
 
-TEST_CASE("SocketCAN: opens where the kernel has CAN, else says why") {
+TEST_CASE("SocketCAN backend on vcan0 (or the reason it cannot open)") {
   SocketCanBus bus;
   if (!bus.open("vcan0")) {
     // This machine's kernel: AF_CAN is not supported, or there is no vcan0.
@@ -192,4 +192,23 @@ TEST_CASE("SocketCAN: opens where the kernel has CAN, else says why") {
   REQUIRE_FALSE(f.fd);
   REQUIRE(f.data[0] == 3);
   REQUIRE(rx.receive(&f, now() + 100000) == RecvResult::kTimeout);
+
+  // Receive-queue overflow: a socket with the smallest receive buffer that is not read while
+  // 200 frames arrive drops most of them; SO_RXQ_OVFL reports how many.
+  SocketCanBus slow;
+  REQUIRE(slow.open("vcan0"));
+  const int tiny = 1;  // the kernel rounds up to its minimum (a few frames)
+  REQUIRE(setsockopt(slow.fd(), SOL_SOCKET, SO_RCVBUF, &tiny, sizeof tiny) == 0);
+  for (int k = 0; k < 200; ++k) {
+    REQUIRE(bus.send(frame(0x300, 64, static_cast<std::uint8_t>(k), true), now() + 100000) ==
+            SendResult::kSent);
+  }
+  int got = 0;
+  while (slow.receive(&f, now() + 100000) == RecvResult::kFrame) ++got;
+  REQUIRE(got < 200);
+  // The kernel stamps each queued frame with the drop count at its queueing time, so the
+  // count arrives with the first frame queued after the drops.
+  REQUIRE(bus.send(frame(0x300, 8, 0, false), now() + 100000) == SendResult::kSent);
+  REQUIRE(slow.receive(&f, now() + 1000000) == RecvResult::kFrame);
+  REQUIRE(slow.stats().rx_overflow == static_cast<std::uint64_t>(200 - got));
 }
