@@ -8,7 +8,8 @@
 set -euo pipefail
 build=$1; src=$2; bus=$3; shift 3
 hub=()
-[[ $bus == hub:* ]] && hub=(--start-hub)
+# Hub names are abstract UNIX addresses, global on the host: make ours unique per run.
+[[ $bus == hub:* ]] && { hub=(--start-hub); bus="${bus}_$$"; }
 out=$(mktemp)
 trap 'rm -f "$out" "$out.log"' EXIT
 "$build/sim_host/can_sil/auv_can_sil" -s "$src/sim_host/scenarios/paper.toml" --duration 20 \
