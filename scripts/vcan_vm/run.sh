@@ -30,13 +30,19 @@ for tool in qemu-system-x86_64 dpkg-deb cpio busybox apt-get modinfo; do
     { echo "error: $tool not found (apt-get install qemu-system-x86 busybox-static cpio kmod)" >&2; exit 2; }
 done
 busybox_bin=$(command -v busybox)
-file -L "$busybox_bin" 2>/dev/null | grep -q 'statically linked' ||
-  { echo "error: $busybox_bin is not static (install busybox-static)" >&2; exit 2; }
+if command -v file >/dev/null; then
+  file -L "$busybox_bin" | grep -q 'statically linked' ||
+    { echo "error: $busybox_bin is not static (install busybox-static)" >&2; exit 2; }
+fi
 mkdir -p "$workdir"
 
 # 1. The kernel package: the version linux-image-amd64 points to.
 pkg=$(apt-cache depends linux-image-amd64 2>/dev/null | awk '/Depends: linux-image-[0-9]/{print $2; exit}')
-[[ -n $pkg ]] || { echo "error: apt-cache knows no linux-image-amd64 dependency" >&2; exit 2; }
+if [[ -z $pkg ]]; then  # no apt lists (apt-get update not run): use a cached package
+  cached=$(ls "$workdir"/linux-image-*-amd64_*.deb 2>/dev/null | head -1 || true)
+  [[ -n $cached ]] && pkg=$(basename "$cached" | sed 's/_.*//')
+fi
+[[ -n $pkg ]] || { echo "error: apt-cache knows no linux-image-amd64 dependency (run apt-get update)" >&2; exit 2; }
 kver=${pkg#linux-image-}
 kdir=$workdir/$pkg
 if [[ ! -f $kdir/.extracted ]]; then
