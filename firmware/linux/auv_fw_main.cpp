@@ -262,14 +262,16 @@ int main(int argc, char** argv) {
     return 0;
   }
 
+  auv::hal::StderrLog log{"auv_fw"};
   if (o.mlock && mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
-    std::fprintf(stderr, "auv_fw: warning: mlockall: %s\n", strerror(errno));
+    auv::hal::log_printf(log, auv::hal::LogLevel::kWarning, "mlockall: %s", strerror(errno));
   }
   if (o.fifo > 0) {
     sched_param sp{};
     sp.sched_priority = o.fifo;
     if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
-      std::fprintf(stderr, "auv_fw: warning: SCHED_FIFO %d: %s\n", o.fifo, strerror(errno));
+      auv::hal::log_printf(log, auv::hal::LogLevel::kWarning, "SCHED_FIFO %d: %s", o.fifo,
+                           strerror(errno));
     }
   }
   signal(SIGINT, on_signal);
