@@ -99,7 +99,21 @@ TEST_CASE("hub bus: one total order to every other client, filters, timestamps")
   REQUIRE(a.open(name, now() + 2000000));
   REQUIRE(b.open(name, now() + 2000000));
   REQUIRE(c.open(name, now() + 2000000));
-  usleep(50000);  // let the hub accept all three
+  // Wait until the hub relays to both b and c (it accepts connections asynchronously): a pings
+  // until each has heard one, then the extra pings are drained.
+  bool b_heard = false, c_heard = false;
+  for (int tries = 0; tries < 200 && !(b_heard && c_heard); ++tries) {
+    REQUIRE(a.send(frame(0x7FF, 0, 0), now() + 100000) == SendResult::kSent);
+    can::CanFrame ping;
+    b_heard = b_heard || b.receive(&ping, now() + 20000) == RecvResult::kFrame;
+    c_heard = c_heard || c.receive(&ping, now() + 20000) == RecvResult::kFrame;
+  }
+  REQUIRE((b_heard && c_heard));
+  for (HubBus* x : {&b, &c}) {
+    can::CanFrame ping;
+    while (x->receive(&ping, now() + 50000) == RecvResult::kFrame) {
+    }
+  }
   const CanFilter only_0x200[] = {{0x200, 0x700}};
   REQUIRE(c.set_filters(only_0x200, 1));
   for (int k = 0; k < 100; ++k) {
