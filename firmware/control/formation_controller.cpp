@@ -14,8 +14,10 @@ static_assert(sizeof(FormationController) <= 64 * 1024, "controller exceeds 64 K
 Status FormationController::configure(const ControllerConfig& config) {
   const Status s = validate(config);
   if (s != Status::kOk) return s;
-  // The DLMPC's memory is sized at compile time for the default horizon.
-  if (config.scheme == Scheme::kHierarchicalDlmpc && config.horizon != kDefaultHorizon) {
+  // The DLMPCs' memory is sized at compile time for the default horizon.
+  if ((config.scheme == Scheme::kHierarchicalDlmpc ||
+       config.scheme == Scheme::kConventionalDlmpc) &&
+      config.horizon != kDefaultHorizon) {
     return Status::kCapacity;
   }
   config_ = config;
@@ -23,10 +25,23 @@ Status FormationController::configure(const ControllerConfig& config) {
   if (observer_.configure(observer_settings(config), model_) != ObserverCheck::kOk) {
     return Status::kInvalidArgument;
   }
-  if (config.scheme == Scheme::kAstasmc) {
-    const Status sa = astasmc_.configure(config.astasmc, model_, config.limits.tau_max,
-                                         seconds(config.control_period));
-    if (sa != Status::kOk) return sa;
+  switch (config.scheme) {
+    case Scheme::kBackstepping:
+      scheme_state_.emplace<std::monostate>();
+      break;
+    case Scheme::kHierarchicalDlmpc:
+      scheme_state_.emplace<Dlmpc>();
+      break;
+    case Scheme::kConventionalDlmpc:
+      scheme_state_.emplace<ConvDlmpc>();
+      break;
+    case Scheme::kAstasmc: {
+      AstasmcLaw& a = scheme_state_.emplace<AstasmcLaw>();
+      const Status sa =
+          a.configure(config.astasmc, model_, config.limits.tau_max, seconds(config.control_period));
+      if (sa != Status::kOk) return sa;
+      break;
+    }
   }
   configured_ = true;
   reset();
@@ -39,9 +54,9 @@ void FormationController::reset() {
   applied_tau_ = Vec5::Zero();
   observer_.reset();  // the next navigation sample re-initialises it
   for (std::size_t k = 0; k < kMaxNeighbours; ++k) have_neighbour_plan_[k] = false;
-  astasmc_.reset();
-  dlmpc_.reset();
-  conv_.reset();
+  if (AstasmcLaw* a = std::get_if<AstasmcLaw>(&scheme_state_)) a->reset();
+  if (Dlmpc* d = std::get_if<Dlmpc>(&scheme_state_)) d->reset();
+  if (ConvDlmpc* c = std::get_if<ConvDlmpc>(&scheme_state_)) c->reset();
 }
 
 Status FormationController::on_nav(const NavSolution& nav) {
@@ -144,7 +159,9 @@ Status FormationController::step_astasmc(time_us t, ControlOutput* out) {
   in.neighbour = nb.data();
   in.neighbour_valid = have_neighbour_plan_.data();
   AstasmcOutput a;
-  const Status st = astasmc_.step(in, &a);
+  AstasmcLaw* law = std::get_if<AstasmcLaw>(&scheme_state_);
+  if (law == nullptr) return Status::kNotReady;
+  const Status st = law->step(in, &a);
   if (st != Status::kOk) return st;
 
   StepDiagnostics& d = out->diag;
@@ -178,7 +195,9 @@ Status FormationController::step_hierarchical_dlmpc(time_us t, ControlOutput* ou
   in.neighbour_plan = &neighbour_plan_;
   in.have_neighbour_plan = &have_neighbour_plan_;
   Dlmpc::Output r;
-  const Status s = dlmpc_.step(config_, model_, in, &r);
+  Dlmpc* dlmpc = std::get_if<Dlmpc>(&scheme_state_);
+  if (dlmpc == nullptr) return Status::kNotReady;
+  const Status s = dlmpc->step(config_, model_, in, &r);
   if (s != Status::kOk) {
     const Status fb = step_backstepping(t, out);
     out->diag.scheme = Scheme::kHierarchicalDlmpc;
@@ -251,7 +270,9 @@ Status FormationController::step_conventional_dlmpc(time_us t, ControlOutput* ou
   in.neighbour_plan = &neighbour_plan_;
   in.have_neighbour_plan = &have_neighbour_plan_;
   ConvDlmpc::Output r;
-  const Status s = conv_.step(config_, model_, in, &r);
+  ConvDlmpc* conv = std::get_if<ConvDlmpc>(&scheme_state_);
+  if (conv == nullptr) return Status::kNotReady;
+  const Status s = conv->step(config_, model_, in, &r);
   if (s != Status::kOk) {
     const Status fb = step_backstepping(t, out);
     out->diag.scheme = Scheme::kConventionalDlmpc;
@@ -264,7 +285,7 @@ Status FormationController::step_conventional_dlmpc(time_us t, ControlOutput* ou
   d = StepDiagnostics{};
   d.scheme = Scheme::kConventionalDlmpc;
   d.eta_error = r.eta_error;
-  d.nu_desired = conv_.solution().x[1].tail<5>();
+  d.nu_desired = conv->solution().x[1].tail<5>();
   d.tau_disturbance = in.tau_d_hat;
   d.d_hat = observer_.d_hat();
   d.v_p = lyapunov_position(r.eta_error, config_.gains.lambda1);

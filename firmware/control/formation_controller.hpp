@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cstdint>
+#include <variant>
 
 #include "firmware/control/astasmc.hpp"
 #include "firmware/control/controller_config.hpp"
@@ -70,9 +71,11 @@ class FormationController {
   const DisturbanceObserver& observer() const { return observer_; }
   // The hierarchical DLMPC's problems and solutions of the last step (tests, benchmarks).
   using Dlmpc = HierarchicalDlmpc<static_cast<int>(kDefaultHorizon)>;
-  const Dlmpc& dlmpc() const { return dlmpc_; }
+  // nullptr unless the configured scheme is hierarchical_dlmpc.
+  const Dlmpc* dlmpc() const { return std::get_if<Dlmpc>(&scheme_state_); }
   using ConvDlmpc = ConventionalDlmpc<static_cast<int>(kDefaultHorizon)>;
-  const ConvDlmpc& conventional_dlmpc() const { return conv_; }
+  // nullptr unless the configured scheme is conventional_dlmpc.
+  const ConvDlmpc* conventional_dlmpc() const { return std::get_if<ConvDlmpc>(&scheme_state_); }
 
  private:
   Status step_backstepping(time_us t, ControlOutput* out);
@@ -93,9 +96,10 @@ class FormationController {
   DisturbanceObserver observer_{};
   std::array<TrajectoryBroadcast, kMaxNeighbours> neighbour_plan_{};
   std::array<bool, kMaxNeighbours> have_neighbour_plan_{};
-  AstasmcLaw astasmc_{};  // scheme (c) state
-  Dlmpc dlmpc_{};
-  ConvDlmpc conv_{};
+  // The state of the one scheme this vehicle runs: the solvers' workspaces share the storage,
+  // so the controller's static memory is the largest scheme's, not the sum (std::variant holds
+  // it in place, no heap; only get_if is used, which has no throwing path).
+  std::variant<std::monostate, Dlmpc, ConvDlmpc, AstasmcLaw> scheme_state_{};
 };
 
 }  // namespace auv

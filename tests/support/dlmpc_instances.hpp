@@ -51,12 +51,12 @@ inline std::vector<DlmpcInstance> record_instances(const std::string& scenario, 
     in.t = t;
     in.position_settings = c.config().mpc.position;
     in.velocity_settings = c.config().mpc.velocity;
-    in.position_problem = c.dlmpc().position_problem();
-    in.position_data = c.dlmpc().position_data();
-    in.position_warm = c.dlmpc().position_warm_start();
-    in.velocity_problem = c.dlmpc().velocity_problem();
-    in.velocity_data = c.dlmpc().velocity_data();
-    in.velocity_warm = c.dlmpc().velocity_warm_start();
+    in.position_problem = c.dlmpc()->position_problem();
+    in.position_data = c.dlmpc()->position_data();
+    in.position_warm = c.dlmpc()->position_warm_start();
+    in.velocity_problem = c.dlmpc()->velocity_problem();
+    in.velocity_data = c.dlmpc()->velocity_data();
+    in.velocity_warm = c.dlmpc()->velocity_warm_start();
     out.push_back(in);
   };
   sim::run_sil(s, opt);
