@@ -35,7 +35,7 @@ set_tests_properties(can_sil_multiprocess_hub_fd can_sil_multiprocess_hub_classi
 
 # The same multi-process SIL over real SocketCAN (vcan0) in a qemu VM booting Debian's stock
 # kernel, plus can-utils checks (scripts/vcan_vm/). Needs qemu-system-x86, busybox-static, cpio
-# and apt access to linux-image-*-amd64; about 40 s. Off by default: -DAUV_VCAN_VM_TEST=ON.
+# and apt access to linux-image-*-amd64; 30-60 s. Off by default: -DAUV_VCAN_VM_TEST=ON.
 option(AUV_VCAN_VM_TEST "Register the vcan0-in-a-VM test (scripts/vcan_vm/run.sh)" OFF)
 if(AUV_VCAN_VM_TEST)
   add_test(NAME can_sil_vcan_vm
