@@ -26,9 +26,6 @@
 #include <Eigen/Core>
 #include <cmath>
 #include <limits>
-#ifdef GN_SQP_TRACE
-#include <cstdio>
-#endif
 
 #include "firmware/control/mpc/box_halfspace_projection.hpp"
 #include "firmware/control/mpc/ocp_types.hpp"
@@ -132,11 +129,6 @@ class GaussNewtonSqp {
         }
         alpha *= R(0.5);
       }
-#ifdef GN_SQP_TRACE
-      std::printf(
-          "sqp %d: cost %.12g dir %g step %g exact %d lam %g accepted %d alpha %g qp_left %d\n", it,
-          cost, dir, step, exact, lambda, accepted, alpha, qp_left);
-#endif
       if (!accepted) break;  // no decrease along a descent direction: rounding floor reached
       sol->u = w->u_trial;
       sol->x = w->x_trial;
@@ -513,18 +505,6 @@ class GaussNewtonSqp {
         }
         alpha *= R(0.5);
       }
-#ifdef GN_SQP_TRACE
-      {
-        int nf = 0;
-        real_t gd = 0;
-        for (int k = 0; k < N; ++k) {
-          for (int i = 0; i < NU; ++i) nf += w->fixed[k][i];
-          gd += w->grad[k].dot(w->du_newton[k] - w->du[k]);
-        }
-        std::printf("    arc: q0 %.12g moved %d alpha %g fixed %d g'd %g qN %.12g\n", q0, moved,
-                    alpha, nf, gd, qp_value(d, *w, lambda, w->du_newton));
-      }
-#endif
       if (!moved) return false;
       w->du = w->du_trial;
     }
@@ -563,9 +543,6 @@ class GaussNewtonSqp {
       const bool box_exact = box_qp(d, s, lam, left, w, &failed);
       if (failed) return false;
       const real_t sv = d.a.dot(w->du[0]) - bq;
-#ifdef GN_SQP_TRACE
-      std::printf("  lam %g box_exact %d sv %g left %d\n", lam, box_exact, sv, *left);
-#endif
       if ((sv <= tol && lam == R(0)) || std::fabs(sv) <= tol) {
         *lambda = lam;
         *exact = box_exact;
@@ -593,9 +570,7 @@ class GaussNewtonSqp {
     return true;  // capped: not exact; the outer safeguard projection keeps u0 feasible
   }
 
-  static real_t clamp_r(real_t x, real_t lo, real_t hi) {
-    return x < lo ? lo : (x > hi ? hi : x);
-  }
+  static real_t clamp_r(real_t x, real_t lo, real_t hi) { return x < lo ? lo : (x > hi ? hi : x); }
 };
 
 }  // namespace auv
