@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <fstream>
 #include <limits>
+#include <sstream>
+#include <string>
 #include <vector>
 
 #include "firmware/control/backstepping.hpp"
@@ -366,4 +369,42 @@ TEST_CASE("closed loop: scheme (a) converges in the paper scenario within limits
     }
   }
   REQUIRE(fallback == 0);
+}
+
+TEST_CASE("mpc scenario table: optional, strict, and reaches the controller configuration") {
+  const std::string base = test::scenario_path("paper_dlmpc.toml");
+  std::ifstream in(base);
+  std::stringstream text;
+  text << in.rdbuf();
+  auto load_with = [&](const std::string& table) {
+    const std::string path = std::string("/tmp/auv_test_mpc_table.toml");
+    std::ofstream(path) << text.str() << "\n" << table;
+    return sim::load_scenario(path);
+  };
+  const sim::Scenario s = load_with(
+      "[mpc]\nmax_sqp_iterations = 7\nmax_qp_iterations = 99\ninput_cost = \"literal\"\n"
+      "state_penalty = 5.0\n");
+  const ControllerConfig c = sim::controller_config(s, 1);
+  REQUIRE(c.mpc.position.max_sqp_iterations == 7);
+  REQUIRE(c.mpc.velocity.max_qp_iterations == 99);
+  REQUIRE(c.mpc.literal_input_cost);
+  REQUIRE(c.mpc.velocity.state_penalty == R(5));
+  // Without the table: the firmware defaults.
+  const ControllerConfig d = sim::controller_config(sim::load_scenario(base), 1);
+  REQUIRE(d.mpc.position.max_sqp_iterations == SolverSettings{}.max_sqp_iterations);
+  REQUIRE_FALSE(d.mpc.literal_input_cost);
+  auto error_of = [&](const std::string& table) {
+    try {
+      load_with(table);
+    } catch (const sim::ScenarioError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  REQUIRE_THAT(error_of("[mpc]\nmax_sqp_iteration = 3\n"),
+               Catch::Contains("mpc.max_sqp_iteration"));
+  REQUIRE_THAT(error_of("[mpc]\ninput_cost = \"paper\"\n"), Catch::Contains("mpc.input_cost"));
+  REQUIRE_THAT(error_of("[mpc]\nmax_qp_iterations = 0\n"),
+               Catch::Contains("mpc.max_qp_iterations"));
+  REQUIRE_THAT(error_of("[mpc]\nstate_penalty = -1.0\n"), Catch::Contains("mpc.state_penalty"));
 }
