@@ -41,3 +41,15 @@ if(AUV_BUILD_BENCH)
   target_link_libraries(bench_dlmpc PRIVATE auv_sim benchmark::benchmark)
   target_compile_definitions(bench_dlmpc PRIVATE AUV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
+
+# Float against double for scheme (a) (issue 4): needs a float build's auv_sil, e.g.
+#   cmake -B build -DAUV_FLOAT_COMPARE_DIR=$PWD/build-float   (after building build-float)
+set(AUV_FLOAT_COMPARE_DIR "" CACHE PATH "Float build directory for the float/double agreement test")
+if(AUV_FLOAT_COMPARE_DIR AND NOT AUV_REAL_FLOAT)
+  add_test(NAME float_double_agreement
+    COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/compare_float_double.py
+            $<TARGET_FILE:auv_sil> ${AUV_FLOAT_COMPARE_DIR}/sim_host/auv_sil
+            ${PROJECT_SOURCE_DIR}/sim_host/scenarios/paper_dlmpc.toml
+            ${CMAKE_CURRENT_BINARY_DIR}/float_double)
+  set_tests_properties(float_double_agreement PROPERTIES LABELS float)
+endif()
