@@ -408,3 +408,33 @@ TEST_CASE("mpc scenario table: optional, strict, and reaches the controller conf
                Catch::Contains("mpc.max_qp_iterations"));
   REQUIRE_THAT(error_of("[mpc]\nstate_penalty = -1.0\n"), Catch::Contains("mpc.state_penalty"));
 }
+
+TEST_CASE("a numerical failure of a layer falls back to the bounded backstepping laws") {
+  sim::Scenario s = sim::load_scenario(test::scenario_path("paper_dlmpc.toml"));
+  ControllerConfig c = sim::controller_config(s, 0);
+  FormationController fc;
+  REQUIRE(fc.configure(c) == Status::kOk);
+  NavSolution nav;
+  nav.eta = s.vehicles[0].eta0.cast<real_t>();
+  REQUIRE(fc.on_nav(nav) == Status::kOk);
+  // A finite but absurd neighbour broadcast (max/4 m) passes on_trajectory's finiteness check
+  // and overflows the formation cost: the position layer reports a numerical failure.
+  TrajectoryBroadcast b;
+  b.vehicle_index = c.neighbours.index[0];
+  b.length = 11;
+  b.period = c.control_period;
+  b.stamp = 0;
+  for (auto& e : b.eta) e = Vec5::Constant(std::numeric_limits<real_t>::max() / R(4));
+  REQUIRE(fc.on_trajectory(b) == Status::kOk);
+  ControlOutput out;
+  {
+    test::NoHeapScope guard;
+    REQUIRE(fc.step(0, &out) == Status::kOk);
+  }
+  REQUIRE(out.diag.mpc_fallback);
+  REQUIRE(out.diag.scheme == Scheme::kHierarchicalDlmpc);
+  for (int i = 0; i < 5; ++i) {
+    REQUIRE(std::isfinite(out.command.tau[i]));
+    REQUIRE(std::fabs(out.command.tau[i]) <= c.limits.tau_max[i]);
+  }
+}
