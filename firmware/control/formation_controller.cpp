@@ -37,8 +37,8 @@ Status FormationController::configure(const ControllerConfig& config) {
       break;
     case Scheme::kAstasmc: {
       AstasmcLaw& a = scheme_state_.emplace<AstasmcLaw>();
-      const Status sa =
-          a.configure(config.astasmc, model_, config.limits.tau_max, seconds(config.control_period));
+      const Status sa = a.configure(config.astasmc, model_, config.limits.tau_max,
+                                    seconds(config.control_period));
       if (sa != Status::kOk) return sa;
       break;
     }

@@ -67,11 +67,13 @@ ControllerConfig controller_config(const Scenario& s, std::size_t i) {
   c.gains.kv = to_real(s.kv);
   c.gains.lambda1 = to_real(s.lambda1);
   c.gains.lambda2 = to_real(s.lambda2);
-  c.weights.q1 = to_real(s.q1);
-  c.weights.qij = to_real(s.qij);
-  c.weights.q2 = to_real(s.q2);
-  c.weights.r1 = to_real(s.r1);
-  c.weights.r2 = to_real(s.r2);
+  // Scheme (a) may carry its own weights ([hierarchical_dlmpc]); every other scheme uses [gains].
+  const bool hier = c.scheme == Scheme::kHierarchicalDlmpc;
+  c.weights.q1 = to_real(hier ? s.hier_q1 : s.q1);
+  c.weights.qij = to_real(hier ? s.hier_qij : s.qij);
+  c.weights.q2 = to_real(hier ? s.hier_q2 : s.q2);
+  c.weights.r1 = to_real(hier ? s.hier_r1 : s.r1);
+  c.weights.r2 = to_real(hier ? s.hier_r2 : s.r2);
   c.observer.alpha1 = static_cast<real_t>(s.alpha1);
   c.observer.beta1 = static_cast<real_t>(s.beta1);
   c.observer.beta2 = static_cast<real_t>(s.beta2);

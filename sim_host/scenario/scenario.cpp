@@ -460,6 +460,20 @@ Scenario load_scenario(const std::string& path) {
   }
   if (r.has("astasmc")) read_astasmc(r.sub("astasmc"), &s.astasmc);
   if (r.has("conventional_dlmpc")) read_conventional(r.sub("conventional_dlmpc"), &s.conventional);
+  s.hier_q1 = s.q1;
+  s.hier_qij = s.qij;
+  s.hier_q2 = s.q2;
+  s.hier_r1 = s.r1;
+  s.hier_r2 = s.r2;
+  if (r.has("hierarchical_dlmpc")) {
+    Reader t = r.sub("hierarchical_dlmpc");
+    if (t.has("Q1")) s.hier_q1 = t.positive_vec5("Q1");
+    if (t.has("Qij")) s.hier_qij = t.positive_vec5("Qij");
+    if (t.has("Q2")) s.hier_q2 = t.positive_vec5("Q2");
+    if (t.has("R1")) s.hier_r1 = t.positive_vec5("R1");
+    if (t.has("R2")) s.hier_r2 = t.positive_vec5("R2");
+    t.finish();
+  }
   {
     Reader t = r.sub("formation");
     const toml::node& n = t.node("adjacency");

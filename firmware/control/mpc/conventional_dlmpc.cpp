@@ -71,8 +71,7 @@ Status ConventionalDlmpc<N>::step(const ControllerConfig& c, const Model& model,
   const Vec5 eta_rr_ddot = r0.eta_ddot - g.lambda.cwiseProduct(eta_dot - r0.eta_dot);
   const Vec5 nu_r_dot = j_inv * (eta_rr_ddot - kinematics_J_dot(in.eta, eta_dot) * nu_r);
   const Mat5 c_nu = model.C(in.nu);
-  const Vec5 tau_bs_raw = model.mass.cwiseProduct(nu_r_dot) + c_nu * nu_r +
-                          model.D(in.nu) * nu_r -
+  const Vec5 tau_bs_raw = model.mass.cwiseProduct(nu_r_dot) + c_nu * nu_r + model.D(in.nu) * nu_r -
                           j.transpose() * (g.kp.cwiseProduct(e) + g.kd.cwiseProduct(s)) -
                           in.tau_d_hat;
   const Vec5 tau_bs = clip(tau_bs_raw, c.limits.tau_max);
@@ -87,7 +86,8 @@ Status ConventionalDlmpc<N>::step(const ControllerConfig& c, const Model& model,
   }
   out->tau = sol_.u[0];
   for (int k = 0; k <= N; ++k) {
-    out->eta_plan[static_cast<std::size_t>(k)] = sol_.x[static_cast<std::size_t>(k)].template head<5>();
+    out->eta_plan[static_cast<std::size_t>(k)] =
+        sol_.x[static_cast<std::size_t>(k)].template head<5>();
   }
   out->eta_error = e;
   const Mat5 m_eta = j_inv.transpose() * model.M() * j_inv;

@@ -46,9 +46,9 @@ class ConventionalDlmpc {
     std::array<Vec5, N + 1> eta_plan{};
     SolverStats stats{};
     Vec5 eta_error = Vec5::Zero();
-    real_t v_b = 0;                 // V_b at the current state
-    real_t rate_cmd = 0;            // (J^-1 s)^T tau_0: the tau-dependent part of V_b'
-    real_t rate_bound = 0;          // (J^-1 s)^T tau_bs (clipped law)
+    real_t v_b = 0;                   // V_b at the current state
+    real_t rate_cmd = 0;              // (J^-1 s)^T tau_0: the tau-dependent part of V_b'
+    real_t rate_bound = 0;            // (J^-1 s)^T tau_bs (clipped law)
     bool comparison_clipped = false;  // tau_bs had to be clipped into the force box
   };
 

@@ -84,6 +84,7 @@ class GaussNewtonSqp {
     w->mu = 0;
     bool converged = false;
     bool relaxed = false;
+    bool last_qp_exact = false;
     real_t last_step = 0;
     // Step tolerance relative to the input box (forces ~500 N, velocities ~2 m/s).
     const real_t step_tol = s.step_tol * std::fmax(R(1), d.u_hi.cwiseAbs().maxCoeff());
@@ -97,6 +98,7 @@ class GaussNewtonSqp {
       bool qp_relaxed = false;
       bool exact = false;
       if (!solve_qp(d, s, sol->u[0], &lambda, &qp_left, w, &exact, &qp_relaxed)) break;
+      last_qp_exact = exact;
       relaxed = qp_relaxed;
       real_t step = 0;
       for (int k = 0; k < N; ++k) step = std::fmax(step, w->du[k].cwiseAbs().maxCoeff());
@@ -161,6 +163,11 @@ class GaussNewtonSqp {
       }
     }
     st.kkt_stationarity = stat;
+    // Near the optimum the merit's decrease can fall below rounding before the step does
+    // (the line search then stops the loop). If the last QP was solved exactly and the
+    // projected Lagrangian gradient is at its tolerance, that iterate is a KKT point.
+    const real_t gscale = (R(1) + std::fabs(cost)) / d.u_hi.cwiseAbs().minCoeff();
+    if (!converged && last_qp_exact && stat <= s.kkt_tol * gscale) converged = true;
 
     // Safeguard: the first input satisfies box and halfspace exactly, whenever we stopped.
     const BoxHalfspaceProjection<NU> pr =

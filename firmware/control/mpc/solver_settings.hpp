@@ -38,6 +38,10 @@ struct SolverSettings {
   // Converged when the SQP step is below step_tol (inf-norm, in input units) after an exactly
   // solved QP. Float builds cannot resolve 1e-9; the defaults follow the scalar.
   real_t step_tol = sizeof(real_t) == 8 ? R(1e-9) : R(1e-4);
+  // Also converged when the line search stops at the rounding floor after an exactly solved QP
+  // with the projected Lagrangian gradient <= kkt_tol (1 + |J|) / min|u_hi| (the same scale
+  // the KKT test uses).
+  real_t kkt_tol = sizeof(real_t) == 8 ? R(1e-7) : R(1e-3);
   // Halfspace satisfied inside the QP to halfspace_tol * (1 + |b|).
   real_t halfspace_tol = sizeof(real_t) == 8 ? R(1e-12) : R(1e-6);
   // Weight of the quadratic soft penalty on state-box violations (see docs/solver.md).
