@@ -23,7 +23,10 @@ find_path(AUV_EIGEN3_INCLUDE_DIR Eigen/Core
 add_library(auv_eigen INTERFACE)
 target_include_directories(auv_eigen SYSTEM INTERFACE ${AUV_EIGEN3_INCLUDE_DIR})
 # Fixed-size types only: no Eigen code path may reach the heap or thread-safe statics.
-target_compile_definitions(auv_eigen INTERFACE EIGEN_DONT_PARALLELIZE EIGEN_MPL2_ONLY)
+# Products of fixed-size matrices up to 10x10 (scheme (b)'s 10-state OCP) stay on the
+# coefficient-based path: the GEMM kernel would pull in malloc and static blocking caches.
+target_compile_definitions(auv_eigen INTERFACE EIGEN_DONT_PARALLELIZE EIGEN_MPL2_ONLY
+  EIGEN_GEMM_TO_COEFFBASED_THRESHOLD=64)
 
 if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
   enable_testing()  # the bare-metal image's symbol check and qemu self-test
