@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
-# Builds and runs every test: host (double), host (float), and the Cortex-M7 image (symbol
-# check for allocators + self-test under qemu). Ends with one "N passed, N failed" line.
+# Builds and runs every test: host (double, including the IPOPT cross-check of the solver),
+# host (float), the Cortex-M7 image (symbol check for allocators + self-test under qemu), and
+# the multi-process SIL over real SocketCAN (vcan0) inside a qemu VM booting Debian's stock
+# kernel (this machine's kernel has no CAN; scripts/vcan_vm/). Ends with one
+# "N passed, N failed" line. AUV_SKIP_VM=1 skips the VM (e.g. where qemu cannot run).
 set -uo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/bootstrap.sh || exit 1
@@ -20,7 +23,7 @@ for preset in host host-float cortex-m7; do
   fi
   rm -f "build-${preset}.log"
   echo "== ${preset}: test"
-  out=$(ctest --preset "$preset" 2>&1)
+  out=$(ctest --preset "$preset" -j2 2>&1)
   rc=$?
   echo "$out" | grep -E "tests passed|Failed|\*\*\*|Not Run|Timeout" || true
   total=$(echo "$out" | sed -n 's/.*tests failed out of \([0-9]*\).*/\1/p' | tail -1)
@@ -32,5 +35,18 @@ for preset in host host-float cortex-m7; do
   failed=$((failed + nfail))
   [ "$rc" -eq 0 ] || status=1
 done
+if [ "${AUV_SKIP_VM:-0}" != "1" ]; then
+  echo "== vcan0 in a VM: multi-process SIL over SocketCAN + can-utils checks"
+  if bash scripts/vcan_vm/run.sh -- bash scripts/vcan_vm/guest_check.sh build/host > build-vm.log 2>&1; then
+    grep -E "^equivalence|VCAN CHECK|vcan_vm:" build-vm.log || true
+    rm -f build-vm.log
+    passed=$((passed + 1))
+  else
+    tail -40 build-vm.log
+    echo "== vcan0 VM check FAILED"
+    failed=$((failed + 1))
+    status=1
+  fi
+fi
 echo "${passed} passed, ${failed} failed"
 exit $status
