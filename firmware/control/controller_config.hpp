@@ -55,9 +55,10 @@ struct MpcSettings {
 // Scheme (b), conventional DLMPC [30]: gains of the backstepping law behind its contraction
 // constraint, and its observer (the linear ESO of [30]'s public code). docs/baselines.md.
 struct ConventionalDlmpcSettings {
-  Vec5 lambda = Vec5::Constant(R(0.5));  // eta'_rr = eta_ir' - Lambda e (1/s)
+  // Best of the sweep in docs/baselines.md (ranked on the two Table 3 metrics).
+  Vec5 lambda = Vec5::Constant(R(4));  // eta'_rr = eta_ir' - Lambda e (1/s)
   Vec5 kp = (Vec5() << R(50), R(50), R(50), R(20), R(20)).finished();       // N/m, N m/rad
-  Vec5 kd = (Vec5() << R(400), R(400), R(400), R(100), R(100)).finished();  // N s/m, N m s/rad
+  Vec5 kd = (Vec5() << R(800), R(800), R(800), R(200), R(200)).finished();  // N s/m, N m s/rad
   ObserverKind observer_kind = ObserverKind::kLeso;
 };
 
