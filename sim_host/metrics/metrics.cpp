@@ -110,12 +110,12 @@ std::string format_summary(const Summary& s, const std::string& title) {
   o << "\n";
   if (s.tracked_mean_error >= 0) {
     o << "  AUV" << (th.tracked_vehicle + 1) << " mean error      "
-      << num(s.tracked_mean_error, "%.4f m")
+      << num(s.tracked_mean_error, "%.4g m")
       << "   (mean of |p_3 - p_3r| over t >= " << th.steady_from << " s)\n";
   }
   o << "  RMS position error    " << num(s.rms_position_error, "%.4f m")
     << "   (sqrt of the mean of |p_i - p_ir|^2 over all vehicles, whole run)\n";
-  o << "  max steady error      " << num(s.steady_max_error, "%.4f m")
+  o << "  max steady error      " << num(s.steady_max_error, "%.4g m")
     << "   (max_i |p_i - p_ir| over t >= " << th.steady_from << " s)\n";
   o << "  max |tau| per axis    ";
   for (int a = 0; a < 5; ++a) o << (a ? ", " : "") << num(s.max_abs_tau[a], "%.1f");
