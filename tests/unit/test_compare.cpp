@@ -73,8 +73,7 @@ TEST_CASE("Every available scheme converges in the paper scenario and breaks no 
     }
     Scenario s = base;
     s.scheme = name;
-    const RunLog log = run_sil(s);
-    const Summary sum = summarize(log);
+    const Summary sum = summarize(run_sil(s));
     INFO(format_summary(sum, name));
     // Converged = inside the 0.2 m / 0.05 rad band from some time on, to the end of the run.
     REQUIRE(sum.convergence_time >= 0);
@@ -84,22 +83,7 @@ TEST_CASE("Every available scheme converges in the paper scenario and breaks no 
     if (sum.convergence_time <= 130) REQUIRE(sum.tracked_mean_error <= 0.2);
     REQUIRE(sum.force_violations == 0);
     REQUIRE(sum.controller_faults == 0);
-    if (name == "hierarchical_dlmpc") {
-      // Known limitation, reported in docs/results.md and docs/solver.md: scheme (a)'s state
-      // boxes are soft, and its velocity layer (state nu only) cannot see the pitch angle, so
-      // during the saturated transient it pitches past theta_max to gain heave acceleration
-      // through the C(nu) coupling. What we assert is what holds: only in the transient
-      // (t < 20 s), and by less than 0.1 rad.
-      for (std::size_t k = 0; k < log.t.size(); ++k) {
-        for (const VehicleSample& v : log.steps[k]) {
-          if (std::fabs(v.eta[3]) <= s.theta_max) continue;
-          REQUIRE(log.t[k] < 20.0);
-          REQUIRE(std::fabs(v.eta[3]) < s.theta_max + 0.1);
-        }
-      }
-    } else {
-      REQUIRE(sum.state_violations == 0);
-    }
+    REQUIRE(sum.state_violations == 0);
     ++ran;
   }
   // Scheme (c) exists in every build from this branch on, so the test is never vacuous.
@@ -320,4 +304,31 @@ TEST_CASE("Without Python/matplotlib the compare still finishes, prints the tabl
   REQUIRE(text.find("figures: not produced: /nonexistent/python3 not found") != std::string::npos);
   REQUIRE(fs::exists(dir / "table.md"));
   REQUIRE_FALSE(fs::exists(dir / "figures"));
+}
+
+TEST_CASE("scheme (a) stays within its stated bounds in the paper scenario") {
+  // Bounds stated in docs/results.md ("Regression bounds of scheme (a)"): convergence no
+  // earlier than the straight-line limit of the velocity box (~11 s for AUV 1, NOTES.md) and
+  // no later than 25 s; steady AUV-3 error below 5 mm (two times the measured 2.6 mm offset);
+  // no force or state-box violation; every step's Lyapunov constraints (16'), (23') hold.
+  Scenario s = load_scenario(kPaper);
+  s.scheme = "hierarchical_dlmpc";
+  const RunLog log = run_sil(s);
+  const Summary sum = summarize(log);
+  INFO(format_summary(sum, "hierarchical_dlmpc"));
+  REQUIRE(sum.convergence_time >= 11.0);
+  REQUIRE(sum.convergence_time <= 25.0);
+  REQUIRE(sum.tracked_mean_error <= 0.005);
+  REQUIRE(sum.force_violations == 0);
+  REQUIRE(sum.state_violations == 0);
+  const double tol = sizeof(auv::real_t) == 8 ? 1e-9 : 1e-4;
+  for (const auto& row : log.steps) {
+    for (const VehicleSample& v : row) {
+      REQUIRE_FALSE(v.diag.mpc_fallback);
+      const double bp = static_cast<double>(v.diag.v_p_rate_bound);
+      const double bv = static_cast<double>(v.diag.v_v_rate_bound);
+      REQUIRE(static_cast<double>(v.diag.v_p_rate_cmd) <= bp + tol * (1.0 + std::fabs(bp)));
+      REQUIRE(static_cast<double>(v.diag.v_v_rate_cmd) <= bv + tol * (1.0 + std::fabs(bv)));
+    }
+  }
 }

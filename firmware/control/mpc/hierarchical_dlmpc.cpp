@@ -111,6 +111,17 @@ Status HierarchicalDlmpc<N>::step(const ControllerConfig& c, const Model& model,
   vd.u_hi = c.limits.tau_max;
   vd.x_lo = -c.limits.nu_max;
   vd.x_hi = c.limits.nu_max;
+  // The velocity layer's state is nu only: it cannot see the pitch box (11d) of the position
+  // layer. Carry it down as a pitch-rate box: a q that keeps theta inside +-theta_max over the
+  // horizon, theta + q N h in the box (theta' = q with phi = 0).
+  {
+    const real_t span = static_cast<real_t>(N) * h;
+    const real_t th = in.eta[kTheta];
+    const real_t q_hi = (c.limits.theta_max - th) / span;
+    const real_t q_lo = (-c.limits.theta_max - th) / span;
+    if (q_hi < vd.x_hi[kQ]) vd.x_hi[kQ] = q_hi;
+    if (q_lo > vd.x_lo[kQ]) vd.x_lo[kQ] = q_lo;
+  }
 
   // (23'): velocity part of (20) <= -s_v ve^T L2 Kv ve, linear in tau0.
   const Vec5 nu_d = plan[0];
