@@ -48,3 +48,6 @@ if(AUV_BUILD_HOST)
 endif()
 
 add_subdirectory(can_sil)
+
+# Host tools: the DBC generator (from the firmware's message catalogue) and the userspace CAN hub.
+add_subdirectory(tools)

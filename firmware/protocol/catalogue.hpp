@@ -3,7 +3,7 @@
 // Each entry gives the CAN identifier, the name, and every signal with its bit layout
 // (little-endian / Intel, bit 0 = LSB of payload byte 0), encoding, scale, offset, unit and
 // valid physical range. The typed pack/unpack code (codec.hpp) and docs/auv_formation.dbc
-// (written by tools/dbc_gen from this table, checked by tests/unit/test_protocol.cpp) both
+// (written by sim_host/tools/dbc from this table, checked by tests/unit/test_protocol.cpp) both
 // come from here, so the C++ code and the DBC cannot drift apart.
 //
 // physical = raw * scale + offset for integer signals; float64 signals carry IEEE-754 binary64

@@ -1,5 +1,5 @@
 // Userspace CAN bus between processes on one host, for kernels without CAN (AF_CAN fails with
-// EAFNOSUPPORT, no vcan): a hub process (tools/can_hub, `auv_canhub NAME`) listens on the
+// EAFNOSUPPORT, no vcan): a hub process (sim_host/tools/can_hub, `auv_canhub NAME`) listens on the
 // abstract UNIX SOCK_SEQPACKET address "\0auv_canbus.NAME"; every client connects to it. A
 // frame a client sends is relayed to every other client in the order the hub received it
 // (one total order, like a CAN bus), never back to the sender. Each packet is one WireFrame.

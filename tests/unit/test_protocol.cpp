@@ -14,7 +14,7 @@
 #include "firmware/protocol/signal_codec.hpp"
 #include "tests/support/no_heap.hpp"
 #include "tests/support/random.hpp"
-#include "tools/dbc/dbc_writer.hpp"
+#include "sim_host/tools/dbc/dbc_writer.hpp"
 
 using namespace auv;
 using namespace auv::can;
@@ -507,7 +507,7 @@ TEST_CASE("docs/auv_formation.dbc is exactly what the catalogue generates") {
   REQUIRE(in.good());
   std::stringstream ss;
   ss << in.rdbuf();
-  // If this fails: build/tools/auv_dbc_gen docs/auv_formation.dbc and commit the result.
+  // If this fails: build/host/sim_host/tools/auv_dbc_gen docs/auv_formation.dbc and commit the result.
   REQUIRE(ss.str() == generate_dbc());
 }
 
@@ -580,6 +580,6 @@ TEST_CASE("docs/protocol.md carries exactly the message tables the catalogue gen
   const std::size_t body = doc.find("-->\n", b) + 4;
   const std::size_t e = doc.find("<!-- catalogue:end -->");
   REQUIRE(e != std::string::npos);
-  // If this fails: regenerate the block with build/tools/auv_dbc_gen --markdown.
+  // If this fails: regenerate the block with build/host/sim_host/tools/auv_dbc_gen --markdown.
   REQUIRE(doc.substr(body, e - body) == generate_markdown_tables());
 }

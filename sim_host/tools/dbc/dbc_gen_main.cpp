@@ -6,7 +6,7 @@
 #include <fstream>
 #include <iostream>
 
-#include "tools/dbc/dbc_writer.hpp"
+#include "sim_host/tools/dbc/dbc_writer.hpp"
 
 int main(int argc, char** argv) {
   if (argc == 2 && std::strcmp(argv[1], "--markdown") == 0) {

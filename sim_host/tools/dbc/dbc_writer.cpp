@@ -1,4 +1,4 @@
-#include "tools/dbc/dbc_writer.hpp"
+#include "sim_host/tools/dbc/dbc_writer.hpp"
 
 #include <cstdio>
 #include <sstream>
