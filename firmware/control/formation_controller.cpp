@@ -230,13 +230,19 @@ Status FormationController::step_hierarchical_dlmpc(time_us t, ControlOutput* ou
 
   out->command.stamp = t;
   out->command.tau = r.tau;
-  TrajectoryBroadcast& plan = out->plan;
-  plan.vehicle_index = config_.vehicle_index;
-  plan.stamp = t;
-  plan.period = config_.control_period;
-  plan.length = static_cast<std::uint8_t>(kDefaultHorizon + 1);
-  for (std::size_t k = 0; k <= kDefaultHorizon; ++k) plan.eta[k] = r.eta_plan[k];
+  publish_plan(t, r.eta_plan, &out->plan);
   return Status::kOk;
+}
+
+// An MPC's predicted poses, eta(t + k h) for k = 0..N, as the broadcast to the neighbours.
+void FormationController::publish_plan(time_us t,
+                                       const std::array<Vec5, kDefaultHorizon + 1>& eta_plan,
+                                       TrajectoryBroadcast* plan) const {
+  plan->vehicle_index = config_.vehicle_index;
+  plan->stamp = t;
+  plan->period = config_.control_period;
+  plan->length = static_cast<std::uint8_t>(kDefaultHorizon + 1);
+  for (std::size_t k = 0; k <= kDefaultHorizon; ++k) plan->eta[k] = eta_plan[k];
 }
 
 // Predicted poses for the neighbours when no MPC plan exists: the kinematics (1) integrated
@@ -301,12 +307,7 @@ Status FormationController::step_conventional_dlmpc(time_us t, ControlOutput* ou
 
   out->command.stamp = t;
   out->command.tau = r.tau;
-  TrajectoryBroadcast& plan = out->plan;
-  plan.vehicle_index = config_.vehicle_index;
-  plan.stamp = t;
-  plan.period = config_.control_period;
-  plan.length = static_cast<std::uint8_t>(kDefaultHorizon + 1);
-  for (std::size_t k = 0; k <= kDefaultHorizon; ++k) plan.eta[k] = r.eta_plan[k];
+  publish_plan(t, r.eta_plan, &out->plan);
   return Status::kOk;
 }
 

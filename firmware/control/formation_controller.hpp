@@ -85,6 +85,8 @@ class FormationController {
   // Body-frame lumped disturbance estimate tau_d_hat for the prediction models and laws
   // (zero for observer kind none or before the first navigation sample).
   Vec5 disturbance_estimate() const { return observer_.tau_d_hat(); }
+  void publish_plan(time_us t, const std::array<Vec5, kDefaultHorizon + 1>& eta_plan,
+                    TrajectoryBroadcast* plan) const;
   void rollout_kinematics(time_us t, const Vec5& nu_d, TrajectoryBroadcast* plan) const;
 
   ControllerConfig config_{};

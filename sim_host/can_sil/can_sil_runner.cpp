@@ -27,12 +27,6 @@ Vec5d to_double(const Vec5& v) {
 std::uint64_t ticks(double period, double step) {
   return static_cast<std::uint64_t>(std::llround(period / step));
 }
-// Must stay identical to sil_runner.cpp's sub_seed: the navigation noise of vehicle i is
-// drawn from the same stream in both runners.
-std::uint64_t sub_seed(std::uint64_t seed, std::uint64_t purpose, std::uint64_t vehicle) {
-  Rng r(seed * 1000003ull + purpose * 7919ull + vehicle);
-  return r.next();
-}
 
 using SendFn = std::function<void(const can::CanFrame&, time_us)>;
 using RecvFn = std::function<bool(can::CanFrame*, std::uint64_t deadline_us)>;  // false: none

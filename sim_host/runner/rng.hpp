@@ -41,4 +41,12 @@ class Rng {
   bool has_spare_ = false;
 };
 
+// Seed of one random stream, derived per purpose (1: plant uncertainty, 2: navigation noise)
+// and vehicle, so that adding noise does not change the plants. Shared by every runner (the
+// in-process SIL and the SIL over CAN must draw identical streams).
+inline std::uint64_t sub_seed(std::uint64_t seed, std::uint64_t purpose, std::uint64_t vehicle) {
+  Rng r(seed * 1000003ull + purpose * 7919ull + vehicle);
+  return r.next();
+}
+
 }  // namespace auv::sim

@@ -24,12 +24,6 @@ std::uint64_t ticks(double period, double step) {
   return static_cast<std::uint64_t>(std::llround(period / step));
 }
 
-// Seeds derived per purpose and vehicle so that adding noise does not change the plants.
-std::uint64_t sub_seed(std::uint64_t seed, std::uint64_t purpose, std::uint64_t vehicle) {
-  Rng r(seed * 1000003ull + purpose * 7919ull + vehicle);
-  return r.next();
-}
-
 }  // namespace
 
 ControllerConfig controller_config(const Scenario& s, std::size_t i) {

@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "firmware/control/backstepping.hpp"
+#include "firmware/control/mpc/neighbour_targets.hpp"
 #include "firmware/core/math.hpp"
 #include "firmware/reference/helix.hpp"
 
@@ -36,21 +37,9 @@ Status HierarchicalDlmpc<N>::step(const ControllerConfig& c, const Model& model,
           literal ? Vec5(Vec5::Zero()) : Vec5(kinematics_J_inv(eta_ir) * r.eta_dot);
     }
   }
-  pp.neighbour_count = 0;
-  for (std::uint8_t j = 0; j < c.neighbours.count; ++j) {
-    if (in.neighbour_plan == nullptr || !(*in.have_neighbour_plan)[j]) continue;
-    const TrajectoryBroadcast& b = (*in.neighbour_plan)[j];
-    if (b.period == 0 || b.length == 0 || b.stamp > in.t) continue;
-    const std::uint64_t shift = (in.t - b.stamp + b.period / 2) / b.period;
-    const std::uint8_t slot = pp.neighbour_count++;
-    pp.weight[slot] = c.neighbours.weight[j];
-    for (int k = 0; k <= N; ++k) {
-      std::uint64_t idx = shift + static_cast<std::uint64_t>(k);
-      if (idx >= b.length) idx = b.length - 1u;
-      pp.neighbour_target[slot][static_cast<std::size_t>(k)] =
-          b.eta[idx] + c.neighbours.relative[j];
-    }
-  }
+  pp.neighbour_count =
+      neighbour_targets<N>(c.neighbours, in.t, in.neighbour_plan, in.have_neighbour_plan,
+                           &pp.weight, &pp.neighbour_target);
   pd.x0 = in.eta;
   pd.r = c.weights.r1;
   pd.u_lo = -c.limits.nu_max;
