@@ -37,7 +37,13 @@ fi
 mkdir -p "$workdir"
 
 # 1. The kernel package: the version linux-image-amd64 points to.
-pkg=$(apt-cache depends linux-image-amd64 2>/dev/null | awk '/Depends: linux-image-[0-9]/{print $2; exit}')
+kernel_pkg() { apt-cache depends linux-image-amd64 2>/dev/null | awk '/Depends: linux-image-[0-9]/{print $2; exit}'; }
+pkg=$(kernel_pkg)
+if [[ -z $pkg ]] && ! ls "$workdir"/linux-image-*-amd64_*.deb >/dev/null 2>&1; then
+  # A fresh machine may have no apt lists yet: fetch them once (root, as in CI).
+  apt-get update -qq >/dev/null 2>&1 || true
+  pkg=$(kernel_pkg)
+fi
 if [[ -z $pkg ]]; then  # no apt lists (apt-get update not run): use a cached package
   cached=$(ls "$workdir"/linux-image-*-amd64_*.deb 2>/dev/null | head -1 || true)
   [[ -n $cached ]] && pkg=$(basename "$cached" | sed 's/_.*//')
