@@ -3,7 +3,8 @@
 # (software emulation, one CPU, no network, no KVM needed), with a busybox initramfs that
 # loads can, can-raw, can-dev, vcan (+ virtio/9p), creates vcan0 (CAN FD MTU 72), mounts the
 # host's / read-only over 9p, chroots into it and runs COMMAND in the current directory,
-# with a tmpfs on /tmp. The exit status is COMMAND's.
+# with a tmpfs on /tmp (on /var/tmp if the caller's directory is under /tmp). The exit status
+# is COMMAND's.
 #
 #   scripts/vcan_vm/run.sh [--workdir DIR] [--timeout S] -- COMMAND [ARGS...]
 #   e.g. scripts/vcan_vm/run.sh -- bash scripts/vcan_vm/guest_check.sh build
@@ -100,7 +101,12 @@ for path in "${order[@]}"; do
   echo "$base" >>"$root/modules.order"
 done
 
-# 3. The command, run in the chroot from the caller's directory.
+# 3. The command, run in the chroot from the caller's directory. The guest's writable scratch
+#    space is a tmpfs on /tmp, unless the caller's directory (e.g. a CI clone) lives under /tmp:
+#    then the tmpfs goes on /var/tmp so that it does not hide the checkout.
+scratch=/tmp
+case $PWD/ in /tmp/*) scratch=/var/tmp ;; esac
+echo "$scratch" >"$root/scratch"
 {
   echo "cd $(printf '%q' "$PWD") || exit 97"
   printf '%q ' "$@"
@@ -124,11 +130,12 @@ if mount -t 9p -o trans=virtio,version=9p2000.L,ro,msize=262144 hostroot /host; 
   mount -t proc proc /host/proc
   mount -t sysfs sys /host/sys
   mount -t devtmpfs dev /host/dev
-  mount -t tmpfs tmp /host/tmp
-  cp /cmd.sh /host/tmp/.vcan_vm_cmd.sh
+  scratch=$(cat /scratch)
+  mount -t tmpfs tmp "/host$scratch"
+  cp /cmd.sh "/host$scratch/.vcan_vm_cmd.sh"
   echo "vcan_vm: vcan0 up ($(cat /sys/class/net/vcan0/mtu 2>/dev/null) bytes MTU), running the command"
-  chroot /host /usr/bin/env -i PATH=/usr/local/bin:/usr/bin:/bin:/usr/sbin:/sbin HOME=/tmp \
-    TMPDIR=/tmp /bin/sh /tmp/.vcan_vm_cmd.sh
+  chroot /host /usr/bin/env -i PATH=/usr/local/bin:/usr/bin:/bin:/usr/sbin:/sbin HOME="$scratch" \
+    TMPDIR="$scratch" /bin/sh "$scratch/.vcan_vm_cmd.sh"
   rc=$?
 else
   echo "vcan_vm: cannot mount the host root over 9p"
