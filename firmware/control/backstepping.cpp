@@ -7,17 +7,21 @@
 namespace auv {
 
 BoxScale box_scale(const Vec5& ff, const Vec5& fb, const Vec5& limit) {
+  return box_scale(ff, fb, Vec5(-limit), limit);
+}
+
+BoxScale box_scale(const Vec5& ff, const Vec5& fb, const Vec5& lo, const Vec5& hi) {
   BoxScale out{R(1), true};
   for (int k = 0; k < 5; ++k) {
-    if (std::fabs(ff[k]) > limit[k]) {
+    if (ff[k] > hi[k] || ff[k] < lo[k]) {
       out.ff_fits = false;
       out.s = R(0);
       continue;
     }
     const real_t full = ff[k] + fb[k];
-    if (std::fabs(full) <= limit[k]) continue;
-    // |ff| <= limit < |ff + fb|: the bound is crossed on the side of fb's sign.
-    const real_t bound = fb[k] > R(0) ? limit[k] : -limit[k];
+    if (full <= hi[k] && full >= lo[k]) continue;
+    // lo <= ff <= hi, ff + fb outside: the bound is crossed on the side of fb's sign.
+    const real_t bound = fb[k] > R(0) ? hi[k] : lo[k];
     const real_t s = (bound - ff[k]) / fb[k];
     if (s < out.s) out.s = s < R(0) ? R(0) : s;
   }
@@ -69,14 +73,21 @@ real_t lyapunov_velocity_rate_part(const Model& m, const Vec5& nu, const Vec5& v
 VirtualForce velocity_virtual_law(const Model& m, const Vec5& nu, const Vec5& nu_d,
                                   const Vec5& nu_d_dot, const Vec5& tau_d_hat, const Vec5& kv,
                                   const Vec5& tau_max) {
+  return velocity_virtual_law(m, nu, nu_d, nu_d_dot, tau_d_hat, kv, Vec5(-tau_max), tau_max);
+}
+
+VirtualForce velocity_virtual_law(const Model& m, const Vec5& nu, const Vec5& nu_d,
+                                  const Vec5& nu_d_dot, const Vec5& tau_d_hat, const Vec5& kv,
+                                  const Vec5& tau_lo, const Vec5& tau_hi) {
   const Vec5 ve = nu - nu_d;
   const Vec5 ff = m.coriolis(nu) + m.damping(nu) + m.mass.cwiseProduct(nu_d_dot) - tau_d_hat;
   const Vec5 fb = -(m.mass.cwiseProduct(kv.cwiseProduct(ve)));
-  const BoxScale bs = box_scale(ff, fb, tau_max);
+  const BoxScale bs = box_scale(ff, fb, tau_lo, tau_hi);
   VirtualForce out;
   out.scale = bs.s;
   out.ff_fits = bs.ff_fits;
-  out.tau = clip(ff + bs.s * fb, tau_max);  // exact-box guard against rounding
+  // Exact-box guard against rounding.
+  out.tau = Vec5(ff + bs.s * fb).cwiseMax(tau_lo).cwiseMin(tau_hi);
   return out;
 }
 

@@ -31,6 +31,8 @@ struct BoxScale {
   bool ff_fits;
 };
 BoxScale box_scale(const Vec5& ff, const Vec5& fb, const Vec5& limit);
+// The same for a general box lo <= ff + s fb <= hi (lo <= hi).
+BoxScale box_scale(const Vec5& ff, const Vec5& fb, const Vec5& lo, const Vec5& hi);
 
 // (12)
 real_t lyapunov_position(const Vec5& e, const Vec5& lambda1);
@@ -70,5 +72,10 @@ struct VirtualForce {
 VirtualForce velocity_virtual_law(const Model& m, const Vec5& nu, const Vec5& nu_d,
                                   const Vec5& nu_d_dot, const Vec5& tau_d_hat, const Vec5& kv,
                                   const Vec5& tau_max);
+// The same, scaled and clipped into a general force box tau_lo <= tau <= tau_hi (e.g. the
+// velocity layer's admissible first-input box).
+VirtualForce velocity_virtual_law(const Model& m, const Vec5& nu, const Vec5& nu_d,
+                                  const Vec5& nu_d_dot, const Vec5& tau_d_hat, const Vec5& kv,
+                                  const Vec5& tau_lo, const Vec5& tau_hi);
 
 }  // namespace auv

@@ -43,6 +43,11 @@ Status validate(const ControllerConfig& c) {
   if (c.control_period == 0 || c.nav_period == 0) return Status::kInvalidArgument;
   if (c.neighbours.count > kMaxNeighbours) return Status::kCapacity;
   if (check(observer_settings(c)) != ObserverCheck::kOk) return Status::kInvalidArgument;
+  if (!(c.mpc.model_uncertainty >= R(0) && c.mpc.model_uncertainty <= R(10)) ||
+      !(c.mpc.velocity_margin >= R(0) && c.mpc.velocity_margin <= R(0.5)) ||
+      !(c.mpc.lyapunov_share > R(0) && c.mpc.lyapunov_share <= R(1))) {
+    return Status::kInvalidArgument;
+  }
   return Status::kOk;
 }
 

@@ -50,6 +50,16 @@ struct MpcSettings {
   // false (default): input term |u - u_ff|^2_R, u_ff the feed-forward holding the reference;
   // true: the paper's literal |u|^2_R (steady offset, see docs/solver.md).
   bool literal_input_cost = false;
+  // Velocity layer, first input (docs/solver.md, "Velocity box"): tau_0 is confined to the
+  // forces whose one-step (Euler) velocity stays inside (1 - velocity_margin) nu_max even if
+  // the vehicle's inertia is up to `model_uncertainty` below the model's (the paper's plant is
+  // 0.85 x nominal: 1/0.85 - 1 = 0.18).
+  real_t model_uncertainty = R(0.2);
+  // Share kappa in (0, 1] of the bounded virtual laws' Lyapunov decrease that (16'), (23')
+  // demand: V' <= -kappa s e^T L Kp e. kappa = 1 forces the first input onto the saturated
+  // law's corner of the box (greedy, bang-bang in the transient); any kappa > 0 keeps V' < 0.
+  real_t lyapunov_share = R(0.5);
+  real_t velocity_margin = R(0.01);
 };
 
 // Scheme (b), conventional DLMPC [30]: gains of the backstepping law behind its contraction

@@ -68,6 +68,9 @@ ControllerConfig controller_config(const Scenario& s, std::size_t i) {
   c.weights.q2 = to_real(hier ? s.hier_q2 : s.q2);
   c.weights.r1 = to_real(hier ? s.hier_r1 : s.r1);
   c.weights.r2 = to_real(hier ? s.hier_r2 : s.r2);
+  c.mpc.model_uncertainty = static_cast<real_t>(s.hier_model_uncertainty);
+  c.mpc.velocity_margin = static_cast<real_t>(s.hier_velocity_margin);
+  c.mpc.lyapunov_share = static_cast<real_t>(s.hier_lyapunov_share);
   c.observer.alpha1 = static_cast<real_t>(s.alpha1);
   c.observer.beta1 = static_cast<real_t>(s.beta1);
   c.observer.beta2 = static_cast<real_t>(s.beta2);

@@ -252,8 +252,8 @@ void read_conventional(Reader r, ConventionalSettings* c) {
     c->observer = r.string("observer");
     ObserverKind kind;
     if (!parse_observer_kind(c->observer.c_str(), &kind)) {
-      r.fail("observer", "unknown observer \"" + c->observer + "\"; expected one of: " +
-                             std::string(kObserverKindNames));
+      r.fail("observer", "unknown observer \"" + c->observer +
+                             "\"; expected one of: " + std::string(kObserverKindNames));
     }
   }
   r.finish();
@@ -472,6 +472,13 @@ Scenario load_scenario(const std::string& path) {
     if (t.has("Q2")) s.hier_q2 = t.positive_vec5("Q2");
     if (t.has("R1")) s.hier_r1 = t.positive_vec5("R1");
     if (t.has("R2")) s.hier_r2 = t.positive_vec5("R2");
+    if (t.has("model_uncertainty")) {
+      s.hier_model_uncertainty = t.in_range("model_uncertainty", 0.0, 10.0);
+    }
+    if (t.has("velocity_margin")) s.hier_velocity_margin = t.in_range("velocity_margin", 0.0, 0.5);
+    if (t.has("lyapunov_share")) {
+      s.hier_lyapunov_share = t.in_range("lyapunov_share", 1e-3, 1.0);
+    }
     t.finish();
   }
   {

@@ -83,11 +83,15 @@ struct Scenario {
   // bandwidth (observer.leso_bandwidth, optional, rad/s). docs/scenario.md, docs/observer.md.
   std::string observer_kind = "fftes";
   double leso_bandwidth = 1.0;
-  AstasmcSettings astasmc;  // optional [astasmc] table
+  AstasmcSettings astasmc;            // optional [astasmc] table
   ConventionalSettings conventional;  // optional [conventional_dlmpc] table
   // Optional [hierarchical_dlmpc]: scheme (a)'s own MPC weights (default: the [gains] ones).
   // Table 2's R1, R2, Q2 do not converge with vehicle set A (docs/solver.md, "Weights").
   Vec5d hier_q1, hier_qij, hier_q2, hier_r1, hier_r2;
+  // ... and its first-input safeguards (docs/solver.md, "Velocity box"); defaults = firmware's.
+  double hier_model_uncertainty = 0.2;
+  double hier_velocity_margin = 0.01;
+  double hier_lyapunov_share = 0.5;
 
   // Optional [mpc] table: DLMPC solver settings (docs/scenario.md). Defaults = the firmware's.
   int mpc_max_sqp_iterations = 3;

@@ -2,9 +2,11 @@
 // RK4 prediction, cost, input box and Lyapunov halfspace, built from the same problem data) on
 // instances recorded along the paper scenario, start-up transient included.
 //
-// IPOPT sees the cost only as a function of the 50 inputs (the solver's own rollout), with a
-// central-difference gradient and a limited-memory Hessian: an independent optimiser on the same
-// function. Test-only dependency (Debian coinor-libipopt-dev, pkg-config ipopt).
+// IPOPT sees the cost and the predicted states only as functions of the 50 inputs (the solver's
+// own rollout), with central-difference derivatives and a limited-memory Hessian: an independent
+// optimiser on the same NLP. The state boxes are ordinary inequality constraints for IPOPT (ours
+// handles them by an augmented Lagrangian). Test-only dependency (Debian coinor-libipopt-dev,
+// pkg-config ipopt).
 #include <IpIpoptApplication.hpp>
 #include <IpTNLP.hpp>
 #include <algorithm>
@@ -30,13 +32,26 @@ class OcpTnlp : public Ipopt::TNLP {
   using Solver = GaussNewtonSqp<Problem>;
   OcpTnlp(const Problem& p, const OcpData<Dims>& d, const SolverSettings& s,
           const OcpSolution<Dims>& start)
-      : p_(p), d_(d), s_(s), start_(start) {}
+      : p_(p), d_(d), s_(s), start_(start) {
+    // Constraint rows: the halfspace, then every finitely bounded state component x_k,i.
+    for (int k = 1; k <= kN; ++k) {
+      const Vec5& lo = k == 1 ? d_.x1_lo : d_.x_lo;
+      const Vec5& hi = k == 1 ? d_.x1_hi : d_.x_hi;
+      for (int i = 0; i < kNu; ++i) {
+        if (std::isfinite(static_cast<double>(lo[i])) ||
+            std::isfinite(static_cast<double>(hi[i]))) {
+          rows_.push_back({k, i, std::isfinite(static_cast<double>(lo[i])) ? lo[i] : -2e19,
+                           std::isfinite(static_cast<double>(hi[i])) ? hi[i] : 2e19});
+        }
+      }
+    }
+  }
 
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac, Ipopt::Index& nnz_h,
                     IndexStyleEnum& style) override {
     n = kVars;
-    m = 1;
-    nnz_jac = kNu;
+    m = 1 + static_cast<Ipopt::Index>(rows_.size());
+    nnz_jac = kNu + static_cast<Ipopt::Index>(rows_.size()) * kVars;
     nnz_h = 0;
     style = C_STYLE;
     return true;
@@ -45,66 +60,109 @@ class OcpTnlp : public Ipopt::TNLP {
                        Ipopt::Number* gl, Ipopt::Number* gu) override {
     for (int k = 0; k < kN; ++k) {
       for (int i = 0; i < kNu; ++i) {
-        xl[k * kNu + i] = d_.u_lo[i];
-        xu[k * kNu + i] = d_.u_hi[i];
+        xl[k * kNu + i] = k == 0 ? d_.u0_lo[i] : d_.u_lo[i];
+        xu[k * kNu + i] = k == 0 ? d_.u0_hi[i] : d_.u_hi[i];
       }
     }
     gl[0] = -2e19;
     // The same relaxation the solver reports when box and halfspace do not meet.
     gu[0] = std::max(static_cast<double>(d_.b),
-                     static_cast<double>(box_min_dot<kNu>(d_.a, d_.u_lo, d_.u_hi)));
+                     static_cast<double>(box_min_dot<kNu>(d_.a, d_.u0_lo, d_.u0_hi)));
+    for (std::size_t r = 0; r < rows_.size(); ++r) {
+      gl[r + 1] = rows_[r].lo;
+      gu[r + 1] = rows_[r].hi;
+    }
     return true;
   }
   bool get_starting_point(Ipopt::Index, bool, Ipopt::Number* x, bool, Ipopt::Number*,
                           Ipopt::Number*, Ipopt::Index, bool, Ipopt::Number*) override {
     for (int k = 0; k < kN; ++k) {
-      const Vec5 u = clip_box<kNu>(start_.u[static_cast<std::size_t>(k)], d_.u_lo, d_.u_hi);
+      const Vec5 u = k == 0
+                         ? clip_box<kNu>(start_.u[0], d_.u0_lo, d_.u0_hi)
+                         : clip_box<kNu>(start_.u[static_cast<std::size_t>(k)], d_.u_lo, d_.u_hi);
       for (int i = 0; i < kNu; ++i) x[k * kNu + i] = u[i];
     }
     return true;
   }
-  double cost(const Ipopt::Number* x) const {
+  // Cost and constrained states of one input vector.
+  bool eval(const Ipopt::Number* x, double* cost, std::vector<double>* g) const {
     typename Dims::UTraj u;
     for (int k = 0; k < kN; ++k) {
       for (int i = 0; i < kNu; ++i) u[static_cast<std::size_t>(k)][i] = x[k * kNu + i];
     }
     typename Dims::XTraj xs;
     real_t c = 0;
-    if (!Solver::evaluate(p_, d_, s_, u, &xs, &c)) return 1e30;
-    return c;
+    if (!Solver::evaluate(p_, d_, s_, u, &xs, &c)) return false;
+    *cost = c;
+    g->resize(rows_.size());
+    for (std::size_t r = 0; r < rows_.size(); ++r) {
+      (*g)[r] = xs[static_cast<std::size_t>(rows_[r].k)][rows_[r].i];
+    }
+    return true;
+  }
+  // Central differences of cost and states, cached for the last x (IPOPT asks for the
+  // gradient and the Jacobian at the same point).
+  bool derivatives(const Ipopt::Number* x) {
+    if (!fd_x_.empty() && std::equal(fd_x_.begin(), fd_x_.end(), x)) return fd_ok_;
+    fd_x_.assign(x, x + kVars);
+    fd_grad_.assign(kVars, 0.0);
+    fd_jac_.assign(rows_.size() * kVars, 0.0);
+    std::vector<double> xp(x, x + kVars), gp, gm;
+    fd_ok_ = true;
+    for (int j = 0; j < kVars; ++j) {
+      const double h = 1e-6 * std::max(1.0, std::fabs(x[j]));
+      double fp = 0, fm = 0;
+      xp[static_cast<std::size_t>(j)] = x[j] + h;
+      fd_ok_ = fd_ok_ && eval(xp.data(), &fp, &gp);
+      xp[static_cast<std::size_t>(j)] = x[j] - h;
+      fd_ok_ = fd_ok_ && eval(xp.data(), &fm, &gm);
+      xp[static_cast<std::size_t>(j)] = x[j];
+      if (!fd_ok_) return false;
+      fd_grad_[static_cast<std::size_t>(j)] = (fp - fm) / (2 * h);
+      for (std::size_t r = 0; r < rows_.size(); ++r) {
+        fd_jac_[r * kVars + static_cast<std::size_t>(j)] = (gp[r] - gm[r]) / (2 * h);
+      }
+    }
+    return true;
   }
   bool eval_f(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number& f) override {
-    f = cost(x);
+    std::vector<double> g;
+    if (!eval(x, &f, &g)) return false;
     return std::isfinite(f);
   }
   bool eval_grad_f(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Number* g) override {
-    std::vector<double> xp(x, x + n);
-    for (int j = 0; j < n; ++j) {
-      const double h = 1e-6 * std::max(1.0, std::fabs(x[j]));
-      xp[static_cast<std::size_t>(j)] = x[j] + h;
-      const double fp = cost(xp.data());
-      xp[static_cast<std::size_t>(j)] = x[j] - h;
-      const double fm = cost(xp.data());
-      xp[static_cast<std::size_t>(j)] = x[j];
-      g[j] = (fp - fm) / (2 * h);
-    }
+    if (!derivatives(x)) return false;
+    std::copy(fd_grad_.begin(), fd_grad_.begin() + n, g);
     return true;
   }
   bool eval_g(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Index, Ipopt::Number* g) override {
     g[0] = 0;
     for (int i = 0; i < kNu; ++i) g[0] += d_.a[i] * x[i];
+    double c = 0;
+    std::vector<double> xs;
+    if (!eval(x, &c, &xs)) return false;
+    std::copy(xs.begin(), xs.end(), g + 1);
     return true;
   }
-  bool eval_jac_g(Ipopt::Index, const Ipopt::Number*, bool, Ipopt::Index, Ipopt::Index,
+  bool eval_jac_g(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Index, Ipopt::Index,
                   Ipopt::Index* irow, Ipopt::Index* jcol, Ipopt::Number* values) override {
-    for (int i = 0; i < kNu; ++i) {
-      if (values == nullptr) {
+    if (values == nullptr) {
+      for (int i = 0; i < kNu; ++i) {
         irow[i] = 0;
         jcol[i] = i;
-      } else {
-        values[i] = d_.a[i];
       }
+      Ipopt::Index e = kNu;
+      for (std::size_t r = 0; r < rows_.size(); ++r) {
+        for (int j = 0; j < kVars; ++j, ++e) {
+          irow[e] = static_cast<Ipopt::Index>(r + 1);
+          jcol[e] = j;
+        }
+      }
+      return true;
     }
+    for (int i = 0; i < kNu; ++i) values[i] = d_.a[i];
+    if (!derivatives(x)) return false;
+    std::copy(fd_jac_.begin(), fd_jac_.end(), values + kNu);
     return true;
   }
   void finalize_solution(Ipopt::SolverReturn status, Ipopt::Index n, const Ipopt::Number* x,
@@ -121,14 +179,21 @@ class OcpTnlp : public Ipopt::TNLP {
   double obj_ = 0;
 
  private:
+  struct Row {
+    int k, i;
+    double lo, hi;
+  };
   const Problem& p_;
   const OcpData<Dims>& d_;
   SolverSettings s_;
   OcpSolution<Dims> start_;
+  std::vector<Row> rows_;
+  std::vector<double> fd_x_, fd_grad_, fd_jac_;
+  bool fd_ok_ = false;
 };
 
 struct Agreement {
-  int instances = 0, agree = 0, ours_better = 0, ipopt_better = 0;
+  int instances = 0, agree = 0, ours_better = 0, ipopt_better = 0, state_box_infeasible = 0;
   std::vector<double> gap_default;  // (J at default cap - J_ipopt) / max(1, |J_ipopt|)
   std::vector<double> rel_cost, du0;
 };
@@ -145,6 +210,12 @@ void compare(const Problem& p, const OcpData<Dims>& d, const SolverSettings& s,
   OcpSolution<Dims> ours = warm;
   const SolverStats st = Solver::solve(p, d, big, &w, &ours);
   REQUIRE(st.status != SolverStatus::kNumericalFailure);
+  if (st.status == SolverStatus::kStateBoxRelaxed) {
+    // No input meets the state box (e.g. x_0 outside it): the NLP is infeasible for IPOPT,
+    // ours returns the exact-penalty point. Counted, not compared.
+    ++a->state_box_infeasible;
+    return;
+  }
   // Ours at the default cap (what the controller runs).
   OcpSolution<Dims> capped = warm;
   const SolverStats sc = Solver::solve(p, d, s, &w, &capped);
@@ -190,9 +261,9 @@ double quantile(std::vector<double> v, double q) {
 void report(const char* layer, const Agreement& a) {
   std::printf(
       "%s layer: %d instances, agree (|dJ|/J <= 1e-6 and |du0|/u_max <= 1e-4) %d (%.1f %%), ours "
-      "lower %d, IPOPT lower %d\n",
+      "lower %d, IPOPT lower %d; state box unreachable (not compared) %d\n",
       layer, a.instances, a.agree, 100.0 * a.agree / std::max(1, a.instances), a.ours_better,
-      a.ipopt_better);
+      a.ipopt_better, a.state_box_infeasible);
   std::printf("  converged rel. cost diff: median %.2e  p90 %.2e  max %.2e (signed min %.2e)\n",
               quantile(a.rel_cost, 0.5), quantile(a.rel_cost, 0.9), quantile(a.rel_cost, 1.0),
               quantile(a.rel_cost, 0.0));

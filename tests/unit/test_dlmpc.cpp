@@ -234,6 +234,34 @@ void check_kkt(const Problem& p, const OcpData<Dims>& d, const SolverSettings& s
     REQUIRE(std::fabs(static_cast<double>(d.a.dot(sol.u[0]) - d.b)) <=
             (kDouble ? 1e-9 : 1e-4) * (1.0 + scale));
   }
+  // State box (augmented Lagrangian): primal feasibility and complementarity of its
+  // multipliers, to the solver's primal-dual tolerance (relative to 1 + |bound|; the largest
+  // finite bound here is the depth limit, 100 m).
+  const double stol = static_cast<double>(s.state_tol);
+  REQUIRE(static_cast<double>(st.state_violation) <= stol * (1.0 + 100.0));
+  for (int k = 1; k <= 10; ++k) {
+    const auto kk = static_cast<std::size_t>(k - 1);
+    const Vec5& lo = k == 1 ? d.x1_lo : d.x_lo;
+    const Vec5& hi = k == 1 ? d.x1_hi : d.x_hi;
+    for (int i = 0; i < 5; ++i) {
+      REQUIRE(sol.y.hi[kk][i] >= R(0));
+      REQUIRE(sol.y.lo[kk][i] >= R(0));
+      // |P(y + rho g) - y| / rho <= tol: either the multiplier is ~0 or the state is on its
+      // bound (the multiplier may be positive only on the boundary).
+      const double rho = 2.0 * static_cast<double>(s.state_penalty);
+      const double xk = static_cast<double>(sol.x[static_cast<std::size_t>(k)][i]);
+      if (std::isfinite(static_cast<double>(hi[i]))) {
+        const double b = static_cast<double>(hi[i]);
+        REQUIRE(std::min(static_cast<double>(sol.y.hi[kk][i]) / rho, std::fabs(xk - b)) <=
+                stol * (1.0 + std::fabs(b)));
+      }
+      if (std::isfinite(static_cast<double>(lo[i]))) {
+        const double b = static_cast<double>(lo[i]);
+        REQUIRE(std::min(static_cast<double>(sol.y.lo[kk][i]) / rho, std::fabs(xk - b)) <=
+                stol * (1.0 + std::fabs(b)));
+      }
+    }
+  }
   typename OcpDims<5, 5, 10>::XTraj x;
   real_t c0 = 0;
   REQUIRE(Solver::evaluate(p, d, s, sol.u, &x, &c0));
@@ -247,9 +275,12 @@ void check_kkt(const Problem& p, const OcpData<Dims>& d, const SolverSettings& s
       }
       trial.u[k] = clip_box<5>(trial.u[k], d.u_lo, d.u_hi);
     }
+    trial.u[0] = clip_box<5>(trial.u[0], d.u0_lo, d.u0_hi);
     if (d.a.dot(trial.u[0]) > d.b) continue;
     real_t c1 = 0;
     REQUIRE(Solver::evaluate(p, d, s, trial.u, &x, &c1));
+    // The state box is a constraint of the NLP: only perturbations that keep it count.
+    if (Solver::state_violation(d, x) > R(0)) continue;
     // Second-order size of the change: cost * eps^2 (Hessian ~ cost / span^2).
     REQUIRE(static_cast<double>(c1 - c0) >=
             -(kDouble ? 1e-6 : 1e-2) * (1.0 + static_cast<double>(c0)));
@@ -321,8 +352,12 @@ TEST_CASE("literal |tau|^2_R input cost leaves a steady velocity offset, offset-
     d.r = Vec5::Constant(R(0.1));
     d.u_lo = Vec5::Constant(R(-500));
     d.u_hi = Vec5::Constant(R(500));
+    d.u0_lo = d.u_lo;
+    d.u0_hi = d.u_hi;
     d.x_lo = Vec5::Constant(-std::numeric_limits<real_t>::infinity());
     d.x_hi = Vec5::Constant(std::numeric_limits<real_t>::infinity());
+    d.x1_lo = d.x_lo;
+    d.x1_hi = d.x_hi;
     d.a = Vec5::Zero();
     d.b = R(1);
     d.x0 = Vec5::Zero();

@@ -103,8 +103,14 @@ BoxHalfspaceProjection<n> project_box_halfspace(const Eigen::Matrix<real_t, n, 1
     if (!(lam < t)) lam = t;
     V u = clip_box<n>(V(z - lam * a), lo, hi);
     // Rounding may leave a^T u a few ulps above b: step lambda up by the residual (at least a
-    // few ulps), never past t, where phi(t) <= b holds.
+    // few ulps), never past t, where phi(t) <= b holds. An excess at the rounding floor of the
+    // dot product itself (16 ulp of sum |a_i u_i| + |b|) cannot be stepped away and is accepted:
+    // jumping to t instead would move u to the next breakpoint, arbitrarily far.
     const real_t ulp = std::numeric_limits<real_t>::epsilon();
+    const auto above = [&](const V& v) {
+      const real_t floor = R(16) * ulp * (a.cwiseAbs().dot(v.cwiseAbs()) + std::fabs(b));
+      return a.dot(v) > b + floor;
+    };
     for (int k = 0; k < 8 && a.dot(u) > b && free_aa > R(0); ++k) {
       const real_t excess = a.dot(u) - b;
       real_t step = excess / free_aa;
@@ -113,7 +119,7 @@ BoxHalfspaceProjection<n> project_box_halfspace(const Eigen::Matrix<real_t, n, 1
       lam = lam + step < t ? lam + step : t;
       u = clip_box<n>(V(z - lam * a), lo, hi);
     }
-    if (a.dot(u) > b) {
+    if (above(u)) {
       lam = t;
       u = ut;
     }

@@ -51,6 +51,8 @@ Status ConventionalDlmpc<N>::step(const ControllerConfig& c, const Model& model,
   d.r = c.weights.r2;
   d.u_lo = -c.limits.tau_max;
   d.u_hi = c.limits.tau_max;
+  d.u0_lo = d.u_lo;
+  d.u0_hi = d.u_hi;
   d.x_lo = Vec10::Constant(-inf);
   d.x_hi = Vec10::Constant(inf);
   d.x_lo[kZ] = c.limits.z_min;
@@ -59,6 +61,8 @@ Status ConventionalDlmpc<N>::step(const ControllerConfig& c, const Model& model,
   d.x_hi[kTheta] = c.limits.theta_max;
   d.x_lo.template tail<5>() = -c.limits.nu_max;
   d.x_hi.template tail<5>() = c.limits.nu_max;
+  d.x1_lo = d.x_lo;
+  d.x1_hi = d.x_hi;
 
   // Contraction constraint of [30] (see the header).
   const Mat5 j = kinematics_J(in.eta);

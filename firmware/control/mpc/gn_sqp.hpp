@@ -3,7 +3,12 @@
 // Outer loop (capped by settings.max_sqp_iterations): single-shooting rollout of the current
 // inputs through the prediction model, Gauss-Newton QP in the input steps du with the exact
 // linear constraints (input box, Lyapunov halfspace on u_0), backtracking on the exact-penalty
-// merit J + rho max(0, a^T u_0 - b).
+// merit J + box terms + rho max(0, a^T u_0 - b). The state box x_lo <= x_k <= x_hi is handled
+// by an augmented Lagrangian: its PHR term (box_stage) is part of the merit and of the
+// Gauss-Newton model, and its multipliers get a first-order update after every SQP iteration
+// and are warm-started with the inputs, so over iterations (and control steps) the box is met
+// as a hard constraint; a multiplier capped at state_multiplier_max turns that component into
+// an exact L1 penalty, which is what an unreachable box (e.g. x_0 outside it) gets.
 //
 // QP (capped by settings.max_qp_iterations Riccati factorisations in total):
 //   * for a fixed halfspace multiplier lambda, the box-constrained QP is solved by projected
@@ -58,20 +63,33 @@ class GaussNewtonSqp {
                            OcpWorkspace<D>* w, OcpSolution<D>* sol) {
     SolverStats st;
     st.status = SolverStatus::kNumericalFailure;
-    if (!data_finite(d)) {
+    if (!data_finite(d) || !settings_valid(s)) {
       sol->valid = false;
       return st;
     }
     for (int k = 0; k < N; ++k) {
       const U guess = sol->valid ? sol->u[k] : d.u_ref[k];
-      sol->u[k] = clip_box<NU>(all_finite_u(guess) ? guess : U(d.u_ref[k]), d.u_lo, d.u_hi);
+      sol->u[k] =
+          clip_box<NU>(all_finite_u(guess) ? guess : U(d.u_ref[k]), lo_of(d, k), hi_of(d, k));
     }
-    real_t cost = 0;
-    if (!rollout(p, d, s, sol->u, &sol->x, &w->A, &w->B, &cost)) {
+    StateMultipliers<D>& y = sol->y;
+    for (int k = 0; k < N; ++k) {
+      if (!sol->valid || !all_finite_x(y.hi[k]) || !all_finite_x(y.lo[k])) {
+        y.hi[k].setZero();
+        y.lo[k].setZero();
+      }
+      y.hi[k] = y.hi[k].cwiseMax(R(0)).cwiseMin(s.state_multiplier_max);
+      y.lo[k] = y.lo[k].cwiseMax(R(0)).cwiseMin(s.state_multiplier_max);
+    }
+    w->xbar = &sol->x;
+    w->y = &sol->y;
+    w->rho = R(2) * s.state_penalty;
+    real_t cost = 0, merit = 0;
+    if (!rollout(p, d, s, y, sol->u, &sol->x, &w->A, &w->B, &cost, &merit)) {
       sol->valid = false;
       return st;
     }
-    linearise_cost(p, d, s, sol->u, sol->x, w);
+    linearise_cost(p, d, s, y, sol->u, sol->x, w);
 
     real_t lambda = sol->valid ? sol->lambda : R(0);
     if (!(lambda >= R(0)) || !std::isfinite(lambda)) lambda = 0;
@@ -91,8 +109,8 @@ class GaussNewtonSqp {
     for (int it = 0; it < s.max_sqp_iterations; ++it) {
       st.sqp_iterations = static_cast<std::uint16_t>(it + 1);
       for (int k = 0; k < N; ++k) {
-        w->dlo[k] = d.u_lo - sol->u[k];
-        w->dhi[k] = d.u_hi - sol->u[k];
+        w->dlo[k] = lo_of(d, k) - sol->u[k];
+        w->dhi[k] = hi_of(d, k) - sol->u[k];
         w->du[k].setZero();
       }
       bool qp_relaxed = false;
@@ -103,9 +121,16 @@ class GaussNewtonSqp {
       real_t step = 0;
       for (int k = 0; k < N; ++k) step = std::fmax(step, w->du[k].cwiseAbs().maxCoeff());
       if (exact && step <= step_tol) {
-        converged = true;
         last_step = step;
-        break;
+        // Stationary for these multipliers: converged if they are consistent with the states
+        // (primal-dual residual), else a first-order multiplier update and another iteration.
+        if (update_multipliers(d, s, sol->x, &y) <= s.state_tol) {
+          converged = true;
+          break;
+        }
+        merit = cost + box_value(d, s, y, sol->x);
+        linearise_cost(p, d, s, y, sol->u, sol->x, w);
+        continue;
       }
       // Exact-penalty merit: rho > lambda makes the QP step a descent direction.
       if (R(2) * lambda > rho) rho = R(2) * lambda;
@@ -115,15 +140,16 @@ class GaussNewtonSqp {
       real_t dir = 0;
       for (int k = 0; k < N; ++k) dir += w->grad[k].dot(w->du[k]);
       dir -= rho * viol0;
-      const real_t phi0 = cost + rho * viol0;
+      const real_t phi0 = merit + rho * viol0;
       real_t alpha = 1;
       bool accepted = false;
-      real_t cost_trial = 0;
+      real_t cost_trial = 0, merit_trial = 0;
       for (int ls = 0; ls <= s.max_line_search; ++ls) {
         for (int k = 0; k < N; ++k) w->u_trial[k] = sol->u[k] + alpha * w->du[k];
-        if (rollout(p, d, s, w->u_trial, &w->x_trial, &w->A_trial, &w->B_trial, &cost_trial)) {
+        if (rollout(p, d, s, y, w->u_trial, &w->x_trial, &w->A_trial, &w->B_trial, &cost_trial,
+                    &merit_trial)) {
           const real_t viol = std::fmax(R(0), d.a.dot(w->u_trial[0]) - b_eff);
-          const real_t phi = cost_trial + rho * viol;
+          const real_t phi = merit_trial + rho * viol;
           if (phi <= phi0 + R(1e-4) * alpha * std::fmin(dir, R(0))) {
             accepted = true;
             break;
@@ -136,15 +162,19 @@ class GaussNewtonSqp {
       sol->x = w->x_trial;
       w->A = w->A_trial;
       w->B = w->B_trial;
-      cost = cost_trial;
-      linearise_cost(p, d, s, sol->u, sol->x, w);
       last_step = alpha * step;
+      // First-order multiplier update at the new iterate (the merit of the next iteration is
+      // the augmented Lagrangian with the new multipliers).
+      const real_t resid = update_multipliers(d, s, sol->x, &y);
+      cost = cost_trial;
+      merit = resid > R(0) ? cost + box_value(d, s, y, sol->x) : merit_trial;
+      linearise_cost(p, d, s, y, sol->u, sol->x, w);
       if (alpha < R(1)) {
         w->mu = w->mu > R(0) ? R(4) * w->mu : mu0;
       } else {
         w->mu = w->mu > R(1e-6) * mu0 ? R(0.25) * w->mu : R(0);
       }
-      if (exact && alpha == R(1) && last_step <= step_tol) {
+      if (exact && alpha == R(1) && last_step <= step_tol && resid <= s.state_tol) {
         converged = true;
         break;
       }
@@ -156,52 +186,85 @@ class GaussNewtonSqp {
     for (int k = 0; k < N; ++k) {
       for (int i = 0; i < NU; ++i) {
         real_t g = w->grad[k][i] + (k == 0 ? lambda * d.a[i] : R(0));
-        if (sol->u[k][i] <= d.u_lo[i]) g = std::fmin(g, R(0));
-        if (sol->u[k][i] >= d.u_hi[i]) g = std::fmax(g, R(0));
+        if (sol->u[k][i] <= lo_of(d, k)[i]) g = std::fmin(g, R(0));
+        if (sol->u[k][i] >= hi_of(d, k)[i]) g = std::fmax(g, R(0));
         if (k == 0 && relaxed && d.a[i] != R(0)) g = 0;  // component fixed by the relaxation
         stat = std::fmax(stat, std::fabs(g));
       }
     }
     st.kkt_stationarity = stat;
+    const real_t resid = state_residual(d, s, sol->x, y);
     // Near the optimum the merit's decrease can fall below rounding before the step does
-    // (the line search then stops the loop). If the last QP was solved exactly and the
-    // projected Lagrangian gradient is at its tolerance, that iterate is a KKT point.
-    const real_t gscale = (R(1) + std::fabs(cost)) / d.u_hi.cwiseAbs().minCoeff();
-    if (!converged && last_qp_exact && stat <= s.kkt_tol * gscale) converged = true;
+    // (the line search then stops the loop). If the last QP was solved exactly, the projected
+    // Lagrangian gradient is at its tolerance and the multipliers are consistent, that iterate
+    // is a KKT point.
+    const real_t gscale = (R(1) + std::fabs(merit)) / d.u_hi.cwiseAbs().minCoeff();
+    if (!converged && last_qp_exact && stat <= s.kkt_tol * gscale && resid <= s.state_tol) {
+      converged = true;
+    }
 
     // Safeguard: the first input satisfies box and halfspace exactly, whenever we stopped.
     const BoxHalfspaceProjection<NU> pr =
-        project_box_halfspace<NU>(sol->u[0], d.u_lo, d.u_hi, d.a, d.b);
+        project_box_halfspace<NU>(sol->u[0], d.u0_lo, d.u0_hi, d.a, d.b);
     if (!pr.feasible) relaxed = true;
     if ((pr.u - sol->u[0]).cwiseAbs().maxCoeff() > R(0)) {
       sol->u[0] = pr.u;
-      if (!rollout(p, d, s, sol->u, &sol->x, nullptr, nullptr, &cost)) {
+      if (!rollout(p, d, s, y, sol->u, &sol->x, nullptr, nullptr, &cost, &merit)) {
         sol->valid = false;
         return st;
       }
     }
     st.kkt_complementarity = std::fabs(lambda * (d.a.dot(sol->u[0]) - d.b));
     st.halfspace_violation = std::fmax(R(0), d.a.dot(sol->u[0]) - d.b);
+    st.state_violation = state_violation(d, sol->x);
+    st.state_residual = resid;
     st.cost = cost;
     st.lambda = lambda;
     st.last_step = last_step;
     st.qp_iterations = static_cast<std::uint16_t>(s.max_qp_iterations - qp_left);
-    st.status = relaxed ? SolverStatus::kInfeasibleRelaxed
-                        : (converged ? SolverStatus::kConverged : SolverStatus::kIterationCap);
+    if (relaxed) {
+      st.status = SolverStatus::kInfeasibleRelaxed;
+    } else if (!converged) {
+      st.status = SolverStatus::kIterationCap;
+    } else {
+      st.status = state_box_capped(d, s, sol->x, y) ? SolverStatus::kStateBoxRelaxed
+                                                    : SolverStatus::kConverged;
+    }
     sol->lambda = lambda;
     sol->valid = true;
     return st;
   }
 
-  // NLP cost of an input trajectory (used by tests and the IPOPT cross-check).
+  // NLP cost of an input trajectory and its predicted states (used by tests and the IPOPT
+  // cross-check; the state box is a constraint there, not part of the cost).
   static bool evaluate(const P& p, const OcpData<D>& d, const SolverSettings& s, const UTraj& u,
                        XTraj* x, real_t* cost) {
-    return rollout(p, d, s, u, x, nullptr, nullptr, cost);
+    StateMultipliers<D> zero;
+    for (int k = 0; k < N; ++k) {
+      zero.hi[k].setZero();
+      zero.lo[k].setZero();
+    }
+    real_t merit = 0;
+    return rollout(p, d, s, zero, u, x, nullptr, nullptr, cost, &merit);
   }
 
-  // Shifts a solution by one sample (u_k <- u_{k+1}, last held): the receding-horizon warm start.
+  // Largest state-box violation of x_1..x_N (0 when all are inside).
+  static real_t state_violation(const OcpData<D>& d, const XTraj& x) {
+    real_t v = 0;
+    for (int k = 1; k <= N; ++k) {
+      v = std::fmax(v, (x[k] - xhi_of(d, k)).cwiseMax(xlo_of(d, k) - x[k]).maxCoeff());
+    }
+    return v;
+  }
+
+  // Shifts a solution by one sample (u_k <- u_{k+1}, last held; the state-box multipliers
+  // likewise): the receding-horizon warm start.
   static void shift(OcpSolution<D>* sol) {
-    for (int k = 0; k + 1 < N; ++k) sol->u[k] = sol->u[k + 1];
+    for (int k = 0; k + 1 < N; ++k) {
+      sol->u[k] = sol->u[k + 1];
+      sol->y.hi[k] = sol->y.hi[k + 1];
+      sol->y.lo[k] = sol->y.lo[k + 1];
+    }
   }
 
  private:
@@ -225,7 +288,8 @@ class GaussNewtonSqp {
   }
   static bool data_finite(const OcpData<D>& d) {
     if (!all_finite_x(d.x0) || !all_finite_u(d.r) || !all_finite_u(d.u_lo) ||
-        !all_finite_u(d.u_hi) || !all_finite_u(d.a) || !std::isfinite(d.b)) {
+        !all_finite_u(d.u_hi) || !all_finite_u(d.u0_lo) || !all_finite_u(d.u0_hi) ||
+        !all_finite_u(d.a) || !std::isfinite(d.b)) {
       return false;
     }
     for (int k = 0; k < N; ++k) {
@@ -233,38 +297,151 @@ class GaussNewtonSqp {
     }
     for (int i = 0; i < NX; ++i) {
       if (std::isnan(d.x_lo[i]) || std::isnan(d.x_hi[i])) return false;
+      if (std::isnan(d.x1_lo[i]) || std::isnan(d.x1_hi[i])) return false;
     }
     for (int i = 0; i < NU; ++i) {
       if (!(d.u_lo[i] <= d.u_hi[i]) || !(d.r[i] > R(0))) return false;
+      if (!(d.u_lo[i] <= d.u0_lo[i] && d.u0_lo[i] <= d.u0_hi[i] && d.u0_hi[i] <= d.u_hi[i])) {
+        return false;
+      }
     }
     return true;
   }
 
   // b, or the best the box can do when box and halfspace do not intersect.
   static real_t effective_b(const OcpData<D>& d) {
-    return std::fmax(d.b, box_min_dot<NU>(d.a, d.u_lo, d.u_hi));
+    return std::fmax(d.b, box_min_dot<NU>(d.a, d.u0_lo, d.u0_hi));
   }
 
-  // Soft state box: value, and its Gauss-Newton gradient / Hessian diagonal added in place.
-  static real_t state_box_penalty(const OcpData<D>& d, const SolverSettings& s, const X& x, X* grad,
-                                  X* hess) {
+  // State box of x_k (x_1 has its own).
+  static const X& xlo_of(const OcpData<D>& d, int k) { return k == 1 ? d.x1_lo : d.x_lo; }
+  static const X& xhi_of(const OcpData<D>& d, int k) { return k == 1 ? d.x1_hi : d.x_hi; }
+
+  // Input box of stage k (the first input has its own).
+  static const U& lo_of(const OcpData<D>& d, int k) { return k == 0 ? d.u0_lo : d.u_lo; }
+  static const U& hi_of(const OcpData<D>& d, int k) { return k == 0 ? d.u0_hi : d.u_hi; }
+
+  static bool settings_valid(const SolverSettings& s) {
+    return s.state_penalty > R(0) && s.state_multiplier_max >= R(0) && s.state_tol > R(0);
+  }
+
+  // Augmented-Lagrangian term of one stage's state box (PHR form, rho = 2 state_penalty):
+  //   sum_i [max(0, y_i + rho g_i)^2 - y_i^2] / (2 rho)  for g = x - x_hi and g = x_lo - x,
+  // its gradient and Gauss-Newton Hessian diagonal added in place. With y = 0 it is the
+  // quadratic penalty state_penalty * violation^2; at the optimal multipliers its minimiser is
+  // the hard-constrained one (exact), and a multiplier held at its cap y_max makes it an exact
+  // L1 penalty of weight y_max plus the quadratic.
+  static real_t box_stage(const OcpData<D>& d, const SolverSettings& s, int k, const X& yh,
+                          const X& yl, const X& x, X* grad, X* hess) {
+    const real_t rho = R(2) * s.state_penalty;
+    const real_t inv2rho = R(1) / (R(2) * rho);
     real_t v = 0;
     for (int i = 0; i < NX; ++i) {
-      real_t e = 0;
-      if (x[i] > d.x_hi[i]) e = x[i] - d.x_hi[i];
-      if (x[i] < d.x_lo[i]) e = x[i] - d.x_lo[i];
-      if (e == R(0)) continue;
-      v += s.state_penalty * e * e;
-      if (grad != nullptr) (*grad)[i] += R(2) * s.state_penalty * e;
-      if (hess != nullptr) (*hess)[i] += R(2) * s.state_penalty;
+      if (xhi_of(d, k)[i] < std::numeric_limits<real_t>::infinity()) {
+        const real_t t = yh[i] + rho * (x[i] - xhi_of(d, k)[i]);
+        if (t > R(0)) {
+          v += (t * t - yh[i] * yh[i]) * inv2rho;
+          if (grad != nullptr) (*grad)[i] += t;
+          if (hess != nullptr) (*hess)[i] += rho;
+        } else {
+          v -= yh[i] * yh[i] * inv2rho;
+        }
+      }
+      if (xlo_of(d, k)[i] > -std::numeric_limits<real_t>::infinity()) {
+        const real_t t = yl[i] + rho * (xlo_of(d, k)[i] - x[i]);
+        if (t > R(0)) {
+          v += (t * t - yl[i] * yl[i]) * inv2rho;
+          if (grad != nullptr) (*grad)[i] -= t;
+          if (hess != nullptr) (*hess)[i] += rho;
+        } else {
+          v -= yl[i] * yl[i] * inv2rho;
+        }
+      }
     }
     return v;
   }
 
-  static bool rollout(const P& p, const OcpData<D>& d, const SolverSettings& s, const UTraj& u,
-                      XTraj* x, std::array<MXX, N>* A, std::array<MXU, N>* B, real_t* cost) {
+  static real_t box_value(const OcpData<D>& d, const SolverSettings& s,
+                          const StateMultipliers<D>& y, const XTraj& x) {
+    real_t v = 0;
+    for (int k = 1; k <= N; ++k)
+      v += box_stage(d, s, k, y.hi[k - 1], y.lo[k - 1], x[k], nullptr, nullptr);
+    return v;
+  }
+
+  // Residual of one multiplier: |P(y + rho g) - y| / rho, relative to 1 + |bound| (zero iff
+  // g <= 0 with y = 0, or g = 0 with y > 0, or y at its cap with g > 0).
+  static real_t multiplier_step(const SolverSettings& s, real_t y, real_t g, real_t bound,
+                                real_t* y_new) {
+    const real_t rho = R(2) * s.state_penalty;
+    *y_new = clamp_r(y + rho * g, R(0), s.state_multiplier_max);
+    return std::fabs(*y_new - y) / rho / (R(1) + std::fabs(bound));
+  }
+
+  template <bool kUpdate>
+  static real_t multipliers_pass(const OcpData<D>& d, const SolverSettings& s, const XTraj& x,
+                                 StateMultipliers<D>* y) {
+    real_t r = 0;
+    for (int k = 1; k <= N; ++k) {
+      X& yh = y->hi[k - 1];
+      X& yl = y->lo[k - 1];
+      for (int i = 0; i < NX; ++i) {
+        real_t yn = 0;
+        if (xhi_of(d, k)[i] < std::numeric_limits<real_t>::infinity()) {
+          r = std::fmax(r,
+                        multiplier_step(s, yh[i], x[k][i] - xhi_of(d, k)[i], xhi_of(d, k)[i], &yn));
+          if (kUpdate) yh[i] = yn;
+        }
+        if (xlo_of(d, k)[i] > -std::numeric_limits<real_t>::infinity()) {
+          r = std::fmax(r,
+                        multiplier_step(s, yl[i], xlo_of(d, k)[i] - x[k][i], xlo_of(d, k)[i], &yn));
+          if (kUpdate) yl[i] = yn;
+        }
+      }
+    }
+    return r;
+  }
+
+  // First-order update y <- P(y + rho g); returns the residual before the update.
+  static real_t update_multipliers(const OcpData<D>& d, const SolverSettings& s, const XTraj& x,
+                                   StateMultipliers<D>* y) {
+    return multipliers_pass<true>(d, s, x, y);
+  }
+
+  static real_t state_residual(const OcpData<D>& d, const SolverSettings& s, const XTraj& x,
+                               const StateMultipliers<D>& y) {
+    StateMultipliers<D> copy = y;
+    return multipliers_pass<false>(d, s, x, &copy);
+  }
+
+  // A violated box component whose multiplier sits at the cap: the box cannot be met.
+  static bool state_box_capped(const OcpData<D>& d, const SolverSettings& s, const XTraj& x,
+                               const StateMultipliers<D>& y) {
+    const real_t tol = s.state_tol;
+    for (int k = 1; k <= N; ++k) {
+      for (int i = 0; i < NX; ++i) {
+        const real_t scale_hi = R(1) + std::fabs(xhi_of(d, k)[i]);
+        const real_t scale_lo = R(1) + std::fabs(xlo_of(d, k)[i]);
+        if (y.hi[k - 1][i] >= s.state_multiplier_max &&
+            x[k][i] - xhi_of(d, k)[i] > tol * scale_hi) {
+          return true;
+        }
+        if (y.lo[k - 1][i] >= s.state_multiplier_max &&
+            xlo_of(d, k)[i] - x[k][i] > tol * scale_lo) {
+          return true;
+        }
+      }
+    }
+    return false;
+  }
+
+  // Rollout of u from x0: states, Jacobians (if A, B non-null), the NLP cost J and the merit
+  // J + augmented-Lagrangian box terms at multipliers y.
+  static bool rollout(const P& p, const OcpData<D>& d, const SolverSettings& s,
+                      const StateMultipliers<D>& y, const UTraj& u, XTraj* x, std::array<MXX, N>* A,
+                      std::array<MXU, N>* B, real_t* cost, real_t* merit) {
     (*x)[0] = d.x0;
-    real_t c = 0;
+    real_t c = 0, box = 0;
     for (int k = 0; k < N; ++k) {
       if (!p.step(k, (*x)[k], u[k], &(*x)[k + 1], A ? &(*A)[k] : nullptr, B ? &(*B)[k] : nullptr)) {
         return false;
@@ -272,23 +449,108 @@ class GaussNewtonSqp {
       const U du = u[k] - d.u_ref[k];
       c += du.dot(d.r.cwiseProduct(du));
       c += p.state_cost(k + 1, (*x)[k + 1], nullptr, nullptr);
-      c += state_box_penalty(d, s, (*x)[k + 1], nullptr, nullptr);
+      box += box_stage(d, s, k + 1, y.hi[k], y.lo[k], (*x)[k + 1], nullptr, nullptr);
     }
     *cost = c;
-    return std::isfinite(c) && all_finite_x((*x)[N]);
+    *merit = c + box;
+    return std::isfinite(*merit) && all_finite_x((*x)[N]);
   }
 
   static void linearise_cost(const P& p, const OcpData<D>& d, const SolverSettings& s,
-                             const UTraj& u, const XTraj& x, OcpWorkspace<D>* w) {
+                             const StateMultipliers<D>& y, const UTraj& u, const XTraj& x,
+                             OcpWorkspace<D>* w) {
     for (int k = 0; k < N; ++k) w->rg[k] = R(2) * d.r.cwiseProduct(u[k] - d.u_ref[k]);
-    w->qd[0].setZero();
-    w->qg[0].setZero();
-    for (int k = 1; k <= N; ++k) {
-      w->qg[k].setZero();
-      w->qd[k].setZero();
-      p.state_cost(k, x[k], &w->qg[k], &w->qd[k]);
-      state_box_penalty(d, s, x[k], &w->qg[k], &w->qd[k]);
+    (void)s;
+    (void)y;
+    for (int k = 0; k <= N; ++k) {
+      w->qg_t[k].setZero();
+      w->qd_t[k].setZero();
+      if (k > 0) p.state_cost(k, x[k], &w->qg_t[k], &w->qd_t[k]);
+      w->dx[k].setZero();
     }
+    set_state_face(d, w->dx, w);
+  }
+
+  // The QP models each state-box term exactly: on the linearised states xbar + dx it is the
+  // piecewise quadratic max(0, y + rho g)^2 / (2 rho). Its piece is fixed by the state face
+  // (which components have y + rho g > 0 at dx); this sets the face at dx and the quadratic
+  // model qd, qg of that piece, and says whether the face changed. Semi-smooth Newton: the QP
+  // iterates until a full Newton step keeps both the input face and the state face.
+  static bool set_state_face(const OcpData<D>& d, const XTraj& dx, OcpWorkspace<D>* w) {
+    const real_t rho = w->rho;
+    const XTraj& xb = *w->xbar;
+    const StateMultipliers<D>& y = *w->y;
+    bool changed = false;
+    for (int i = 0; i < NX; ++i) {
+      w->box_hi_on[0][i] = false;
+      w->box_lo_on[0][i] = false;
+    }
+    w->qd[0] = w->qd_t[0];
+    w->qg[0] = w->qg_t[0];
+    for (int k = 1; k <= N; ++k) {
+      X qd = w->qd_t[k];
+      X qg = w->qg_t[k];
+      for (int i = 0; i < NX; ++i) {
+        bool hi_on = false, lo_on = false;
+        if (xhi_of(d, k)[i] < std::numeric_limits<real_t>::infinity()) {
+          const real_t t0 = y.hi[k - 1][i] + rho * (xb[k][i] - xhi_of(d, k)[i]);
+          hi_on = t0 + rho * dx[k][i] > R(0);
+          if (hi_on) {
+            qd[i] += rho;
+            qg[i] += t0;
+          }
+        }
+        if (xlo_of(d, k)[i] > -std::numeric_limits<real_t>::infinity()) {
+          const real_t t0 = y.lo[k - 1][i] + rho * (xlo_of(d, k)[i] - xb[k][i]);
+          lo_on = t0 - rho * dx[k][i] > R(0);
+          if (lo_on) {
+            qd[i] += rho;
+            qg[i] -= t0;
+          }
+        }
+        if (hi_on != w->box_hi_on[k][i] || lo_on != w->box_lo_on[k][i]) changed = true;
+        w->box_hi_on[k][i] = hi_on;
+        w->box_lo_on[k][i] = lo_on;
+      }
+      w->qd[k] = qd;
+      w->qg[k] = qg;
+    }
+    return changed;
+  }
+
+  // Derivative of the state-box terms at xbar_k + dx_k (exact, whatever the face).
+  static X box_derivative(const OcpData<D>& d, const OcpWorkspace<D>& w, int k, const X& dx) {
+    X g = X::Zero();
+    const X& xb = (*w.xbar)[k];
+    for (int i = 0; i < NX; ++i) {
+      if (xhi_of(d, k)[i] < std::numeric_limits<real_t>::infinity()) {
+        const real_t t = (*w.y).hi[k - 1][i] + w.rho * (xb[i] + dx[i] - xhi_of(d, k)[i]);
+        if (t > R(0)) g[i] += t;
+      }
+      if (xlo_of(d, k)[i] > -std::numeric_limits<real_t>::infinity()) {
+        const real_t t = (*w.y).lo[k - 1][i] + w.rho * (xlo_of(d, k)[i] - xb[i] - dx[i]);
+        if (t > R(0)) g[i] -= t;
+      }
+    }
+    return g;
+  }
+
+  // Value of the state-box terms at xbar_k + dx_k (without the constant -y^2 / (2 rho)).
+  static real_t box_model_value(const OcpData<D>& d, const OcpWorkspace<D>& w, int k, const X& dx) {
+    real_t v = 0;
+    const X& xb = (*w.xbar)[k];
+    const real_t inv2rho = R(1) / (R(2) * w.rho);
+    for (int i = 0; i < NX; ++i) {
+      if (xhi_of(d, k)[i] < std::numeric_limits<real_t>::infinity()) {
+        const real_t t = (*w.y).hi[k - 1][i] + w.rho * (xb[i] + dx[i] - xhi_of(d, k)[i]);
+        if (t > R(0)) v += t * t * inv2rho;
+      }
+      if (xlo_of(d, k)[i] > -std::numeric_limits<real_t>::infinity()) {
+        const real_t t = (*w.y).lo[k - 1][i] + w.rho * (xlo_of(d, k)[i] - xb[i] - dx[i]);
+        if (t > R(0)) v += t * t * inv2rho;
+      }
+    }
+    return v;
   }
 
   // Gradient of the QP objective at du (plus lambda a on u_0), by one adjoint sweep.
@@ -296,14 +558,15 @@ class GaussNewtonSqp {
                        const UTraj& du, UTraj* g, XTraj* dx) {
     (*dx)[0].setZero();
     for (int k = 0; k < N; ++k) (*dx)[k + 1].noalias() = w.A[k] * (*dx)[k] + w.B[k] * du[k];
-    X mu = w.qd[N].cwiseProduct((*dx)[N]) + w.qg[N];
+    X mu = w.qd_t[N].cwiseProduct((*dx)[N]) + w.qg_t[N] + box_derivative(d, w, N, (*dx)[N]);
     for (int k = N - 1; k >= 0; --k) {
       (*g)[k] = (R(2) * d.r + U::Constant(w.mu)).cwiseProduct(du[k]) + w.rg[k];
       (*g)[k].noalias() += w.B[k].transpose() * mu;
       if (k == 0) {
         (*g)[k] += lambda * d.a;
       } else {
-        X mu_prev = w.qd[k].cwiseProduct((*dx)[k]) + w.qg[k];
+        X mu_prev =
+            w.qd_t[k].cwiseProduct((*dx)[k]) + w.qg_t[k] + box_derivative(d, w, k, (*dx)[k]);
         mu_prev.noalias() += w.A[k].transpose() * mu;
         mu = mu_prev;
       }
@@ -319,7 +582,8 @@ class GaussNewtonSqp {
       X next;
       next.noalias() = w.A[k] * dx + w.B[k] * du[k];
       dx = next;
-      v += R(0.5) * dx.dot(w.qd[k + 1].cwiseProduct(dx)) + w.qg[k + 1].dot(dx);
+      v += R(0.5) * dx.dot(w.qd_t[k + 1].cwiseProduct(dx)) + w.qg_t[k + 1].dot(dx);
+      v += box_model_value(d, w, k + 1, dx);
     }
     return v;
   }
@@ -423,6 +687,8 @@ class GaussNewtonSqp {
     std::array<std::array<bool, NU>, N> fixed_prev = w->fixed;
     for (int guard = 0; guard <= s.max_qp_iterations; ++guard) {
       gradient(d, *w, lambda, w->du, &w->grad, &w->dx);
+      // The state-box piece at the current point (the Newton step below minimises it).
+      const bool state_face_changed = set_state_face(d, w->dx, w);
       // Bertsekas' epsilon-active set: inputs within eps of a bound that the gradient pushes
       // against are held on that bound; eps shrinks with the projected-gradient norm, so at
       // the solution only the truly active bounds are held.
@@ -448,7 +714,7 @@ class GaussNewtonSqp {
           if (f != fixed_prev[k][i]) same = false;
         }
       }
-      if (full_prev && same && on_bounds) return true;
+      if (full_prev && same && on_bounds && !state_face_changed) return true;
       if (*left <= 0) return false;
       --*left;
       if (!riccati(d, lambda, w)) {
@@ -528,7 +794,7 @@ class GaussNewtonSqp {
     for (int k = 0; k < N; ++k) {
       for (int i = 0; i < NU; ++i) w->fixed[k][i] = false;
     }
-    if (box_min_dot<NU>(d.a, d.u_lo, d.u_hi) > d.b) {
+    if (box_min_dot<NU>(d.a, d.u0_lo, d.u0_hi) > d.b) {
       // No box point satisfies the halfspace: hold u0 at the box corner minimising a^T u0 and
       // drop the halfspace (the relaxation the status reports).
       *relaxed = true;

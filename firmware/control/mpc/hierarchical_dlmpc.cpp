@@ -42,22 +42,29 @@ Status HierarchicalDlmpc<N>::step(const ControllerConfig& c, const Model& model,
                            &pp.weight, &pp.neighbour_target);
   pd.x0 = in.eta;
   pd.r = c.weights.r1;
-  pd.u_lo = -c.limits.nu_max;
-  pd.u_hi = c.limits.nu_max;
+  // The velocity commands keep the velocity layer's margin inside the box (docs/solver.md,
+  // "Velocity box"): a plan on nu_max itself would ask the velocity layer to sit on a bound its
+  // first-input box keeps it off, and (23') could then not be met.
+  pd.u_lo = -(R(1) - c.mpc.velocity_margin) * c.limits.nu_max;
+  pd.u_hi = (R(1) - c.mpc.velocity_margin) * c.limits.nu_max;
+  pd.u0_lo = pd.u_lo;
+  pd.u0_hi = pd.u_hi;
   pd.x_lo = Vec5::Constant(-inf);
   pd.x_hi = Vec5::Constant(inf);
   pd.x_lo[kZ] = c.limits.z_min;
   pd.x_hi[kZ] = c.limits.z_max;
   pd.x_lo[kTheta] = -c.limits.theta_max;
   pd.x_hi[kTheta] = c.limits.theta_max;
+  pd.x1_lo = pd.x_lo;
+  pd.x1_hi = pd.x_hi;
 
   // (16'): e^T L1 (J nu0 - eta_r') <= -s_p e^T L1 Kp e, linear in nu0.
   const Vec5 e = pose_error(in.eta, pp.eta_ref[0]);
   const Vec5 eta_dot = kinematics_J(in.eta) * in.nu;
   const VirtualVelocity vv =
-      position_virtual_law(in.eta, eta_dot, e, r0.eta_dot, r0.eta_ddot, g.kp, c.limits.nu_max);
+      position_virtual_law(in.eta, eta_dot, e, r0.eta_dot, r0.eta_ddot, g.kp, pd.u_hi);
   const Vec5 l1e = g.lambda1.cwiseProduct(e);
-  const real_t vp_bound = -vv.scale * l1e.dot(g.kp.cwiseProduct(e));
+  const real_t vp_bound = -c.mpc.lyapunov_share * vv.scale * l1e.dot(g.kp.cwiseProduct(e));
   pd.a = kinematics_J(in.eta).transpose() * l1e;
   pd.b = vp_bound + l1e.dot(r0.eta_dot);
 
@@ -67,6 +74,7 @@ Status HierarchicalDlmpc<N>::step(const ControllerConfig& c, const Model& model,
   if (out->position.status == SolverStatus::kNumericalFailure) {
     pos_sol_.valid = false;
     vel_sol_.valid = false;
+    have_vel_prediction_ = false;
     return Status::kNonFinite;
   }
 
@@ -112,14 +120,78 @@ Status HierarchicalDlmpc<N>::step(const ControllerConfig& c, const Model& model,
     if (q_lo > vd.x_lo[kQ]) vd.x_lo[kQ] = q_lo;
   }
 
+  // Admissible first force (docs/solver.md, "Velocity box"): the plant applies tau_0 for h
+  // before the next solve can react, so the velocity it reaches must stay in the box even with
+  // model error. Per axis, the Euler step nu_1 = nu_0 + h (tau - base) / M + err with
+  // base = C nu + D nu - tau_d_hat and err the last measured one-step prediction error (the
+  // observer's estimate lags in the transient: a bias of a few 0.01 m/s per step) must land in
+  // (1 - margin) of the (pitch-narrowed) velocity box, with the room shrunk by
+  // 1 + model_uncertainty (a lighter vehicle goes further). Euler overestimates the step where
+  // damping grows along it. A velocity already outside the box gets the force that brings it
+  // back; the result is always inside the force box.
+  // base is evaluated at the step's midpoint, estimated from the previous plan's prediction for
+  // t + h: in the transient the other axes' accelerations change the Coriolis coupling within
+  // the step by more than the box margin (q: ~0.01 rad/s when heave reverses at full force).
+  const Vec5 nu_end = vel_sol_.valid ? Vec5(vel_sol_.x[2]) : Vec5(in.nu);
+  const Vec5 nu_mid = R(0.5) * (in.nu + nu_end);
+  const Vec5 base = model.coriolis(nu_mid) + model.damping(nu_mid) - in.tau_d_hat;
+  if (have_vel_prediction_) {
+    vel_error_bound_ = (in.nu - vel_prediction_).cwiseAbs().cwiseMax(R(0.9) * vel_error_bound_);
+  }
+  const Vec5& err = vel_error_bound_;
+  {
+    const real_t grow = R(1) + c.mpc.model_uncertainty;
+    const real_t keep = R(1) - c.mpc.velocity_margin;
+    for (int i = 0; i < 5; ++i) {
+      const real_t room_hi = keep * vd.x_hi[i] - in.nu[i] - err[i];
+      const real_t room_lo = keep * vd.x_lo[i] - in.nu[i] + err[i];
+      const real_t m_h = model.mass[i] / h;
+      real_t hi = base[i] + m_h * (room_hi >= R(0) ? room_hi / grow : room_hi * grow);
+      real_t lo = base[i] + m_h * (room_lo <= R(0) ? room_lo / grow : room_lo * grow);
+      hi = clamp(hi, vd.u_lo[i], vd.u_hi[i]);
+      lo = clamp(lo, vd.u_lo[i], vd.u_hi[i]);
+      if (lo > hi) lo = hi;
+      vd.u0_lo[i] = lo;
+      vd.u0_hi[i] = hi;
+    }
+    // The solver's own (RK4) prediction of nu_1 gets the same margin and error bound.
+    for (int i = 0; i < 5; ++i) {
+      real_t hi = keep * vd.x_hi[i] - err[i];
+      real_t lo = keep * vd.x_lo[i] + err[i];
+      if (lo > hi) lo = hi = R(0.5) * (vd.x_lo[i] + vd.x_hi[i]);
+      vd.x1_lo[i] = lo;
+      vd.x1_hi[i] = hi;
+    }
+  }
+
   // (23'): velocity part of (20) <= -s_v ve^T L2 Kv ve, linear in tau0.
   const Vec5 nu_d = plan[0];
-  const Vec5 nu_d_dot = N > 1 ? Vec5((plan[1] - plan[0]) / h) : Vec5(Vec5::Zero());
+  // The plan has no rate limit: (plan_1 - plan_0) / h can ask for accelerations no admissible
+  // force produces (6 m/s^2 when the plan leaves its bound), and then (23') is feasible only at
+  // a corner of the box (all axes saturated). Its reference acceleration is therefore limited,
+  // per axis, to kReachableShare of what the admissible box leaves (the rest is for the
+  // feedback term).
+  Vec5 nu_d_dot = N > 1 ? Vec5((plan[1] - plan[0]) / h) : Vec5(Vec5::Zero());
+  {
+    constexpr real_t kReachableShare = R(0.8);
+    // Relative to the virtual law's own base (at nu_0), so that its feed-forward
+    // base0 + M nu_d' lies in the admissible box whenever base0 does.
+    const Vec5 base0 = model.coriolis(in.nu) + model.damping(in.nu) - in.tau_d_hat;
+    for (int i = 0; i < 5; ++i) {
+      // Accelerations the admissible box realises, shrunk about their middle (an interval
+      // inside it even when holding the velocity, base0, is itself not admissible).
+      const real_t a_hi = (vd.u0_hi[i] - base0[i]) / model.mass[i];
+      const real_t a_lo = (vd.u0_lo[i] - base0[i]) / model.mass[i];
+      const real_t mid = R(0.5) * (a_hi + a_lo);
+      nu_d_dot[i] = clamp(nu_d_dot[i], mid + kReachableShare * (a_lo - mid),
+                          mid + kReachableShare * (a_hi - mid));
+    }
+  }
   const Vec5 ve = in.nu - nu_d;
   const VirtualForce vf =
-      velocity_virtual_law(model, in.nu, nu_d, nu_d_dot, in.tau_d_hat, g.kv, c.limits.tau_max);
+      velocity_virtual_law(model, in.nu, nu_d, nu_d_dot, in.tau_d_hat, g.kv, vd.u0_lo, vd.u0_hi);
   const Vec5 l2ve = g.lambda2.cwiseProduct(ve);
-  const real_t vv_bound = -vf.scale * l2ve.dot(g.kv.cwiseProduct(ve));
+  const real_t vv_bound = -c.mpc.lyapunov_share * vf.scale * l2ve.dot(g.kv.cwiseProduct(ve));
   const real_t vv_const = lyapunov_velocity_rate_part(model, in.nu, ve, nu_d_dot, in.tau_d_hat,
                                                       Vec5::Zero(), g.lambda2);
   vd.a = l2ve.cwiseQuotient(model.mass);
@@ -130,8 +202,11 @@ Status HierarchicalDlmpc<N>::step(const ControllerConfig& c, const Model& model,
   out->velocity = VelocitySolver::solve(vp, vd, c.mpc.velocity, &vel_ws_, &vel_sol_);
   if (out->velocity.status == SolverStatus::kNumericalFailure) {
     vel_sol_.valid = false;
+    have_vel_prediction_ = false;
     return Status::kNonFinite;
   }
+  vel_prediction_ = vel_sol_.x[1];
+  have_vel_prediction_ = true;
 
   out->tau = vel_sol_.u[0];
   out->nu_d = nu_d;

@@ -56,6 +56,8 @@ class HierarchicalDlmpc {
     vel_sol_.valid = false;
     pos_sol_.lambda = 0;
     vel_sol_.lambda = 0;
+    have_vel_prediction_ = false;
+    vel_error_bound_.setZero();
   }
 
   // One step of Algorithm 1. kNonFinite / kSingular: a layer failed numerically (the caller
@@ -84,6 +86,11 @@ class HierarchicalDlmpc {
   OcpWorkspace<Dims> vel_ws_{};
   OcpSolution<Dims> vel_sol_{};
   OcpSolution<Dims> vel_warm_{};
+  // The velocity layer's last one-step prediction nu_1 (valid when its tau_0 was applied): the
+  // next step's measured nu minus it is the model's one-step error, used in the first-input box.
+  Vec5 vel_prediction_ = Vec5::Zero();
+  Vec5 vel_error_bound_ = Vec5::Zero();  // decaying max of |one-step error| per axis
+  bool have_vel_prediction_ = false;
 };
 
 }  // namespace auv

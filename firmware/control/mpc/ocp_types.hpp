@@ -1,8 +1,11 @@
 // Fixed-size typedef block and the data of one optimal control problem (OCP) of the form
 //
-//   min  sum_{k=1..N} l_k(x_k) + sum_{k=0..N-1} |u_k - u_ref,k|^2_R + soft state-box penalty
+//   min  sum_{k=1..N} l_k(x_k) + sum_{k=0..N-1} |u_k - u_ref,k|^2_R
 //   s.t. x_{k+1} = F(x_k, u_k), x_0 given,
-//        u_lo <= u_k <= u_hi,  a^T u_0 <= b  (the Lyapunov constraint on the first input).
+//        u_lo <= u_k <= u_hi,  u0_lo <= u_0 <= u0_hi,
+//        a^T u_0 <= b  (the Lyapunov constraint on the first input),
+//        x_lo <= x_k <= x_hi  (k = 2..N), x1_lo <= x_1 <= x1_hi
+//        (state boxes by an augmented Lagrangian, see gn_sqp.hpp).
 //
 // l_k and F come from a problem class (static polymorphism, see gn_sqp.hpp for the concept);
 // everything else is data in OcpData. Sizes are template parameters, so the position layer
@@ -35,21 +38,31 @@ struct OcpDims {
 template <class D>
 struct OcpData {
   typename D::X x0;
-  typename D::UTraj u_ref;   // input term target (feed-forward, or zero for the literal form)
-  typename D::U r;           // input weight diagonal R
-  typename D::U u_lo, u_hi;  // input box (every stage)
-  typename D::X x_lo, x_hi;  // soft state box (+-inf components: unbounded)
-  typename D::U a;           // Lyapunov halfspace a^T u_0 <= b
+  typename D::UTraj u_ref;     // input term target (feed-forward, or zero for the literal form)
+  typename D::U r;             // input weight diagonal R
+  typename D::U u_lo, u_hi;    // input box (every stage)
+  typename D::U u0_lo, u0_hi;  // box of the first input, inside u_lo..u_hi (equal to it, or
+                               // tightened, e.g. the velocity layer's one-step velocity box)
+  typename D::X x_lo, x_hi;    // state box of x_2..x_N (+-inf components: unbounded)
+  typename D::X x1_lo, x1_hi;  // box of x_1 (equal to it, or tightened: velocity layer)
+  typename D::U a;             // Lyapunov halfspace a^T u_0 <= b
   real_t b;
+};
+
+// Multipliers of the state box x_lo <= x_k <= x_hi, k = 1..N (index k - 1), both >= 0.
+template <class D>
+struct StateMultipliers {
+  std::array<typename D::X, D::N> hi{}, lo{};
 };
 
 // The solver's output and warm start: u on entry is the initial guess.
 template <class D>
 struct OcpSolution {
   typename D::UTraj u;
-  typename D::XTraj x;  // rollout of u from x0 with the prediction model
-  real_t lambda = 0;    // halfspace multiplier
-  bool valid = false;   // u holds a usable warm start
+  typename D::XTraj x;    // rollout of u from x0 with the prediction model
+  real_t lambda = 0;      // halfspace multiplier
+  StateMultipliers<D> y;  // state-box multipliers (warm-started with u)
+  bool valid = false;     // u (and the multipliers) hold a usable warm start
 };
 
 // Everything a solve needs besides the settings, data and solution: linearisation, Riccati
@@ -58,11 +71,19 @@ template <class D>
 struct OcpWorkspace {
   std::array<typename D::MXX, D::N> A;
   std::array<typename D::MXU, D::N> B;
-  std::array<typename D::MUX, D::N> K;     // Riccati feedback of the current face
-  std::array<typename D::U, D::N> kff;     // Riccati feed-forward of the current face
-  std::array<typename D::X, D::N + 1> qd;  // state-cost Hessian diagonal at x_k
-  std::array<typename D::X, D::N + 1> qg;  // state-cost gradient at x_k
-  std::array<typename D::U, D::N> rg;      // input-cost gradient at u_k
+  std::array<typename D::MUX, D::N> K;       // Riccati feedback of the current face
+  std::array<typename D::U, D::N> kff;       // Riccati feed-forward of the current face
+  std::array<typename D::X, D::N + 1> qd_t;  // tracking-cost Hessian diagonal at x_k
+  std::array<typename D::X, D::N + 1> qg_t;  // tracking-cost gradient at x_k
+  // Quadratic model of the current QP piece: tracking cost plus the state-box terms active on
+  // the current state face (see gn_sqp.hpp, set_state_face).
+  std::array<typename D::X, D::N + 1> qd;
+  std::array<typename D::X, D::N + 1> qg;
+  std::array<std::array<bool, D::NX>, D::N + 1> box_hi_on, box_lo_on;  // the state face
+  const typename D::XTraj* xbar = nullptr;  // linearisation point (states of the iterate)
+  const StateMultipliers<D>* y = nullptr;   // state-box multipliers of the iterate
+  real_t rho = 0;                           // augmented-Lagrangian penalty parameter
+  std::array<typename D::U, D::N> rg;       // input-cost gradient at u_k
   typename D::UTraj du, du_trial, du_newton, grad, w_lambda, dlo, dhi, fix_value;
   typename D::UTraj u_trial;
   typename D::XTraj x_trial, dx;

@@ -15,6 +15,8 @@ enum class SolverStatus : std::uint8_t {
   kInfeasibleRelaxed = 2,  // box and Lyapunov halfspace do not meet: u0 is the box point
                            // closest to satisfying the halfspace (min a^T u over the box)
   kNumericalFailure = 3,   // non-finite data or a non-positive pivot: no output
+  kStateBoxRelaxed = 4,    // converged, but a state box cannot be met: its multiplier reached
+                           // state_multiplier_max, the trajectory minimises the exact penalty
 };
 
 constexpr const char* to_string(SolverStatus s) {
@@ -27,6 +29,8 @@ constexpr const char* to_string(SolverStatus s) {
       return "infeasible (relaxed)";
     case SolverStatus::kNumericalFailure:
       return "numerical failure";
+    case SolverStatus::kStateBoxRelaxed:
+      return "state box relaxed";
   }
   return "unknown";
 }
@@ -44,8 +48,13 @@ struct SolverSettings {
   real_t kkt_tol = sizeof(real_t) == 8 ? R(1e-7) : R(1e-3);
   // Halfspace satisfied inside the QP to halfspace_tol * (1 + |b|).
   real_t halfspace_tol = sizeof(real_t) == 8 ? R(1e-12) : R(1e-6);
-  // Weight of the quadratic soft penalty on state-box violations (see docs/solver.md).
+  // State boxes by an augmented Lagrangian (docs/solver.md): penalty weight rho / 2 of the
+  // quadratic term, multiplier cap (above it the box term is an exact L1 penalty of this weight
+  // plus the quadratic), and the primal-dual residual |P(y + rho g) - y| / rho for convergence,
+  // relative to 1 + |bound|.
   real_t state_penalty = R(1e4);
+  real_t state_multiplier_max = R(1e7);
+  real_t state_tol = sizeof(real_t) == 8 ? R(1e-9) : R(1e-5);
 };
 
 struct SolverStats {
@@ -56,6 +65,8 @@ struct SolverStats {
   real_t kkt_stationarity = 0;      // inf-norm of the projected Lagrangian gradient
   real_t kkt_complementarity = 0;   // |lambda (a^T u0 - b)|
   real_t halfspace_violation = 0;   // max(0, a^T u0 - b) of the returned u0 (0 unless relaxed)
+  real_t state_violation = 0;       // largest predicted state-box violation of x_1..x_N
+  real_t state_residual = 0;        // state-box primal-dual residual (see state_tol)
   real_t lambda = 0;                // multiplier of the Lyapunov halfspace
   real_t last_step = 0;             // inf-norm of the last SQP step
 };
