@@ -309,8 +309,10 @@ TEST_CASE("Without Python/matplotlib the compare still finishes, prints the tabl
 TEST_CASE("scheme (a) stays within its stated bounds in the paper scenario") {
   // Bounds stated in docs/results.md ("Regression bounds of scheme (a)"): convergence no
   // earlier than the straight-line limit of the velocity box (~11 s for AUV 1, NOTES.md) and
-  // no later than 25 s; steady AUV-3 error below 5 mm (two times the measured 2.6 mm offset);
-  // no force or state-box violation; every step's Lyapunov constraints (16'), (23') hold.
+  // no later than 25 s; steady AUV-3 error below 5 mm (about two times the measured 1.9 mm
+  // offset); no force, velocity-box or state-box violation of the true state (the velocity
+  // layer's first-force box keeps the one-step velocity inside the box, docs/solver.md); every
+  // step's Lyapunov constraints (16'), (23') hold.
   Scenario s = load_scenario(kPaper);
   s.scheme = "hierarchical_dlmpc";
   const RunLog log = run_sil(s);
@@ -320,6 +322,7 @@ TEST_CASE("scheme (a) stays within its stated bounds in the paper scenario") {
   REQUIRE(sum.convergence_time <= 25.0);
   REQUIRE(sum.tracked_mean_error <= 0.005);
   REQUIRE(sum.force_violations == 0);
+  REQUIRE(sum.velocity_violations == 0);
   REQUIRE(sum.state_violations == 0);
   const double tol = sizeof(auv::real_t) == 8 ? 1e-9 : 1e-4;
   for (const auto& row : log.steps) {

@@ -115,6 +115,44 @@ TEST_CASE("projection onto box and halfspace is exact (against bisection and sam
   REQUIRE(active > 1000);  // the halfspace was active in a large share of the cases
 }
 
+TEST_CASE("projection keeps a point that meets an active halfspace to rounding") {
+  // Regression: a QP iterate on the hyperplane (a^T z = b to rounding, large cancelling terms)
+  // must not be moved to the next breakpoint of phi (seen in scheme (b): 1.5 N -> -500 N).
+  sim::Rng rng(43);
+  for (int n = 0; n < 2000; ++n) {
+    Vec5 lo = Vec5::Constant(R(-500)), hi = Vec5::Constant(R(500)), z, a;
+    for (int i = 0; i < 5; ++i) {
+      z[i] = static_cast<real_t>(rng.uniform(-400, 400));
+      a[i] = static_cast<real_t>(rng.uniform(-1, 1) * std::pow(10.0, rng.uniform(-6, 0)));
+    }
+    // b a few ulps of sum |a_i z_i| below a^T z: violated only by rounding.
+    const real_t floor = std::numeric_limits<real_t>::epsilon() * a.cwiseAbs().dot(z.cwiseAbs());
+    const real_t b = a.dot(z) - static_cast<real_t>(rng.uniform(0, 4)) * floor;
+    const BoxHalfspaceProjection<5> p = project_box_halfspace<5>(z, lo, hi, a, b);
+    REQUIRE(p.feasible);
+    // The exact projection moves z by (a^T z - b) / |a|: at most a few ulps of |a| |z| / |a|.
+    const double moved = static_cast<double>((p.u - z).cwiseAbs().maxCoeff());
+    REQUIRE(moved <= 64 * static_cast<double>(std::numeric_limits<real_t>::epsilon()) *
+                         (static_cast<double>(a.cwiseAbs().dot(z.cwiseAbs()) / a.norm()) + 1));
+  }
+}
+
+TEST_CASE("sincos_near matches libm for the RK4 stage offsets") {
+  sim::Rng rng(47);
+  for (int n = 0; n < 20000; ++n) {
+    const double base = rng.uniform(-3.2, 3.2);
+    const double delta = n % 2 == 0 ? rng.uniform(-0.05, 0.05) : rng.uniform(-1, 1);
+    real_t s = 0, c = 0;
+    sincos_near(static_cast<real_t>(base), std::sin(static_cast<real_t>(base)),
+                std::cos(static_cast<real_t>(base)), static_cast<real_t>(delta), &s, &c);
+    // Truncation of the series is below 1e-17 for |delta| <= 0.05; the rest is rounding of
+    // a few operations on values <= 1.
+    const double tol = kDouble ? 1e-15 : 1e-6;
+    REQUIRE(std::fabs(static_cast<double>(s) - std::sin(base + delta)) <= tol);
+    REQUIRE(std::fabs(static_cast<double>(c) - std::cos(base + delta)) <= tol);
+  }
+}
+
 TEST_CASE("bounded Lyapunov constraints are feasible at start-up and make V decrease") {
   // Along the recorded start-up transient: the bounded virtual laws lie in box and halfspace
   // (they satisfy (16') and (23') with equality), and the bounds are negative (V decreases).
@@ -123,9 +161,10 @@ TEST_CASE("bounded Lyapunov constraints are feasible at start-up and make V decr
     if (in.t > 20.0) continue;
     const OcpData<Dims>& pd = in.position_data;
     const OcpData<Dims>& vd = in.velocity_data;
-    // Box and halfspace intersect: the best box point satisfies the halfspace.
-    REQUIRE(box_min_dot<5>(pd.a, pd.u_lo, pd.u_hi) <= pd.b);
-    REQUIRE(box_min_dot<5>(vd.a, vd.u_lo, vd.u_hi) <= vd.b + R(kDouble ? 1e-9 : 1e-4));
+    // Box and halfspace intersect: the best box point satisfies the halfspace (the velocity
+    // layer's first force has its own, admissible box).
+    REQUIRE(box_min_dot<5>(pd.a, pd.u0_lo, pd.u0_hi) <= pd.b);
+    REQUIRE(box_min_dot<5>(vd.a, vd.u0_lo, vd.u0_hi) <= vd.b + R(kDouble ? 1e-9 : 1e-4));
     ++checked;
   }
   REQUIRE(checked > 100);

@@ -146,7 +146,8 @@ class GaussNewtonSqp {
       real_t cost_trial = 0, merit_trial = 0;
       for (int ls = 0; ls <= s.max_line_search; ++ls) {
         for (int k = 0; k < N; ++k) w->u_trial[k] = sol->u[k] + alpha * w->du[k];
-        if (rollout(p, d, s, y, w->u_trial, &w->x_trial, &w->A_trial, &w->B_trial, &cost_trial,
+        // Trial points without Jacobians: only the accepted one is linearised (below).
+        if (rollout(p, d, s, y, w->u_trial, &w->x_trial, nullptr, nullptr, &cost_trial,
                     &merit_trial)) {
           const real_t viol = std::fmax(R(0), d.a.dot(w->u_trial[0]) - b_eff);
           const real_t phi = merit_trial + rho * viol;
@@ -159,9 +160,7 @@ class GaussNewtonSqp {
       }
       if (!accepted) break;  // no decrease along a descent direction: rounding floor reached
       sol->u = w->u_trial;
-      sol->x = w->x_trial;
-      w->A = w->A_trial;
-      w->B = w->B_trial;
+      if (!rollout(p, d, s, y, sol->u, &sol->x, &w->A, &w->B, &cost_trial, &merit_trial)) break;
       last_step = alpha * step;
       // First-order multiplier update at the new iterate (the merit of the next iteration is
       // the augmented Lagrangian with the new multipliers).
@@ -681,9 +680,11 @@ class GaussNewtonSqp {
 
   // Projected Newton on the box for fixed lambda. Returns true when w->du is the exact box-QP
   // minimiser (a full Newton step that kept its face), false at the cap or on failure.
+  // on_face_newton: w->du is already the Newton point of the current face for this lambda
+  // (the affine update below), so an unchanged face needs no new factorisation.
   static bool box_qp(const OcpData<D>& d, const SolverSettings& s, real_t lambda, int* left,
-                     OcpWorkspace<D>* w, bool* failed) {
-    bool full_prev = false;
+                     OcpWorkspace<D>* w, bool* failed, bool on_face_newton = false) {
+    bool full_prev = on_face_newton;
     std::array<std::array<bool, NU>, N> fixed_prev = w->fixed;
     for (int guard = 0; guard <= s.max_qp_iterations; ++guard) {
       gradient(d, *w, lambda, w->du, &w->grad, &w->dx);
@@ -811,9 +812,10 @@ class GaussNewtonSqp {
     real_t lo = 0, hi = std::numeric_limits<real_t>::infinity();
     real_t lam = *lambda;
     bool zero_tried = lam == R(0);
+    bool on_face_newton = false;
     for (int it = 0; it < 2 * s.max_qp_iterations + 2; ++it) {
       bool failed = false;
-      const bool box_exact = box_qp(d, s, lam, left, w, &failed);
+      const bool box_exact = box_qp(d, s, lam, left, w, &failed, on_face_newton);
       if (failed) return false;
       const real_t sv = d.a.dot(w->du[0]) - bq;
       if ((sv <= tol && lam == R(0)) || std::fabs(sv) <= tol) {
@@ -837,6 +839,15 @@ class GaussNewtonSqp {
         next = hi_finite ? R(0.5) * (lo + hi) : R(2) * lo + R(1);
       }
       if (next < R(0)) next = 0;
+      // On the face just solved exactly the minimiser is affine in lambda (slope w_lambda):
+      // move there directly; box_qp then only checks that the face still holds.
+      on_face_newton = box_exact;
+      if (box_exact) {
+        for (int k = 0; k < N; ++k) {
+          w->du[k] =
+              clip_box<NU>(U(w->du[k] + (next - lam) * w->w_lambda[k]), w->dlo[k], w->dhi[k]);
+        }
+      }
       lam = next;
     }
     *lambda = lam;

@@ -17,11 +17,29 @@
 
 namespace auv {
 
-// eta' = J(eta) nu and its Jacobians (columns theta, psi of d/deta; J itself for d/dnu).
-inline bool kinematics_field(const Vec5& eta, const Vec5& nu, Vec5* f, Mat5* fx, Mat5* fu) {
-  const real_t th = eta[kTheta], ps = eta[kPsi];
+// sin and cos of base + delta from those of base: a degree-8 Taylor series of delta when
+// |delta| <= 0.05 (truncation below 1e-17, i.e. at double rounding), libm otherwise. The RK4
+// stages of one step move theta and psi by at most h/2 |q|, h |r / cos theta| ~ 0.03 rad, so
+// three of the four stage evaluations need no libm call.
+inline void sincos_near(real_t base, real_t s0, real_t c0, real_t delta, real_t* s, real_t* c) {
+  if (!(std::fabs(delta) <= R(0.05))) {
+    *s = std::sin(base + delta);
+    *c = std::cos(base + delta);
+    return;
+  }
+  const real_t d2 = delta * delta;
+  const real_t sd = delta * (R(1) - d2 / R(6) * (R(1) - d2 / R(20) * (R(1) - d2 / R(42))));
+  const real_t cd =
+      R(1) - d2 / R(2) * (R(1) - d2 / R(12) * (R(1) - d2 / R(30) * (R(1) - d2 / R(56))));
+  *s = s0 * cd + c0 * sd;
+  *c = c0 * cd - s0 * sd;
+}
+
+// eta' = J(eta) nu and its Jacobians (columns theta, psi of d/deta; J itself for d/dnu), with
+// the trigonometric values of theta and psi given.
+inline bool kinematics_field(real_t th, real_t ct, real_t st, real_t cp, real_t sp, const Vec5& nu,
+                             Vec5* f, Mat5* fx, Mat5* fu) {
   if (!(std::fabs(th) < R(1.5))) return false;
-  const real_t ct = std::cos(th), st = std::sin(th), cp = std::cos(ps), sp = std::sin(ps);
   const real_t u = nu[0], v = nu[1], w = nu[2], q = nu[3], r = nu[4];
   (*f)[0] = cp * ct * u - sp * v + cp * st * w;
   (*f)[1] = sp * ct * u + cp * v + sp * st * w;
@@ -53,6 +71,12 @@ inline bool kinematics_field(const Vec5& eta, const Vec5& nu, Vec5* f, Mat5* fx,
   return true;
 }
 
+inline bool kinematics_field(const Vec5& eta, const Vec5& nu, Vec5* f, Mat5* fx, Mat5* fu) {
+  const real_t th = eta[kTheta], ps = eta[kPsi];
+  return kinematics_field(th, std::cos(th), std::sin(th), std::cos(ps), std::sin(ps), nu, f, fx,
+                          fu);
+}
+
 template <int N>
 struct PositionLayerProblem {
   using Dims = OcpDims<5, 5, N>;
@@ -66,10 +90,18 @@ struct PositionLayerProblem {
   std::array<std::array<Vec5, N + 1>, kMaxNeighbours> neighbour_target{};  // eta_j,k + d_ij
 
   bool step(int, const Vec5& x, const Vec5& u, Vec5* xn, Mat5* A, Mat5* B) const {
-    const auto f = [](const Vec5& e, const Vec5& n, Vec5* out, Mat5* fx, Mat5* fu) {
-      return kinematics_field(e, n, out, fx, fu);
+    // One libm sincos per angle and step; the stages' angles are near x's (sincos_near).
+    const real_t th0 = x[kTheta], ps0 = x[kPsi];
+    const real_t st0 = std::sin(th0), ct0 = std::cos(th0), sp0 = std::sin(ps0), cp0 = std::cos(ps0);
+    const auto f = [&](const Vec5& e, const Vec5& n, Vec5* out, Mat5* fx, Mat5* fu) {
+      real_t st, ct, sp, cp;
+      sincos_near(th0, st0, ct0, e[kTheta] - th0, &st, &ct);
+      sincos_near(ps0, sp0, cp0, e[kPsi] - ps0, &sp, &cp);
+      return kinematics_field(e[kTheta], ct, st, cp, sp, n, out, fx, fu);
     };
-    return rk4_step<5, 5>(f, x, u, h, xn, A, B);
+    // d/deta of J(eta) nu has non-zero columns theta and psi only.
+    return rk4_step<5, 5, decltype(f), static_cast<int>(kTheta), static_cast<int>(kPsi)>(f, x, u, h,
+                                                                                         xn, A, B);
   }
 
   real_t state_cost(int k, const Vec5& x, Vec5* grad, Vec5* hess) const {
