@@ -639,23 +639,31 @@ class GaussNewtonSqp {
       }
       const MUX& K = w->K[k];
       const U& kf = w->kff[k];
-      // Value function of the policy u = K x + kff (valid for any K, so also on a face).
+      // Value function of the policy u = K x + kff. On a stage with no held input K and kff
+      // are the unconstrained minimisers (huu K = -hux, huu kff = -h), and the general form
+      // below collapses to Q + A'PA + hux'K, q + A'p + hux'kff (two products fewer).
+      bool any_fixed = false;
+      for (int i = 0; i < NU; ++i) any_fixed = any_fixed || fx[i];
       MXX pa;
       pa.noalias() = P * A;
       MXX pn = w->qd[k].asDiagonal();
       pn.noalias() += A.transpose() * pa;
-      MUX hk;
-      hk.noalias() = huu * K;
-      pn.noalias() += K.transpose() * hk;
-      MXX cross;
-      cross.noalias() = K.transpose() * hux;
-      pn += cross + cross.transpose();
-      U t = h;
-      t.noalias() += huu * kf;
       X pv = w->qg[k];
       pv.noalias() += A.transpose() * p;
-      pv.noalias() += K.transpose() * t;
       pv.noalias() += hux.transpose() * kf;
+      if (any_fixed) {
+        MUX hk;
+        hk.noalias() = huu * K;
+        pn.noalias() += K.transpose() * hk;
+        MXX cross;
+        cross.noalias() = K.transpose() * hux;
+        pn += cross + cross.transpose();
+        U t = h;
+        t.noalias() += huu * kf;
+        pv.noalias() += K.transpose() * t;
+      } else {
+        pn.noalias() += hux.transpose() * K;
+      }
       P = R(0.5) * (pn + pn.transpose());
       p = pv;
     }
