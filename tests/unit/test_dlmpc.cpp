@@ -483,6 +483,52 @@ TEST_CASE("mpc scenario table: optional, strict, and reaches the controller conf
   REQUIRE_THAT(error_of("[mpc]\nstate_penalty = -1.0\n"), Catch::Contains("mpc.state_penalty"));
 }
 
+TEST_CASE("hierarchical_dlmpc safeguards: optional, strict, and reach the configuration") {
+  std::ifstream in(test::scenario_path("paper.toml"));
+  std::stringstream text;
+  text << in.rdbuf();
+  // Keys go into the scenario's own [hierarchical_dlmpc] table (TOML forbids a second one).
+  auto load_with = [&](const std::string& keys) {
+    std::string t = text.str();
+    const std::size_t at = t.find('\n', t.find("[hierarchical_dlmpc]"));
+    t.insert(at + 1, keys);
+    const std::string path = std::string("/tmp/auv_test_hier_table.toml");
+    std::ofstream(path) << t;
+    return sim::load_scenario(path);
+  };
+  sim::Scenario sc =
+      load_with("model_uncertainty = 0.5\nvelocity_margin = 0.03\nlyapunov_share = 1.0\n");
+  sc.scheme = "hierarchical_dlmpc";
+  const ControllerConfig c = sim::controller_config(sc, 0);
+  REQUIRE(c.mpc.model_uncertainty == R(0.5));
+  REQUIRE(c.mpc.velocity_margin == R(0.03));
+  REQUIRE(c.mpc.lyapunov_share == R(1));
+  const ControllerConfig d = sim::controller_config(load_with(""), 0);
+  REQUIRE(d.mpc.model_uncertainty == MpcSettings{}.model_uncertainty);
+  REQUIRE(d.mpc.velocity_margin == MpcSettings{}.velocity_margin);
+  REQUIRE(d.mpc.lyapunov_share == MpcSettings{}.lyapunov_share);
+  auto error_of = [&](const std::string& keys) {
+    try {
+      load_with(keys);
+    } catch (const sim::ScenarioError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  REQUIRE_THAT(error_of("lyapunov_share = 0.0\n"),
+               Catch::Contains("hierarchical_dlmpc.lyapunov_share"));
+  REQUIRE_THAT(error_of("velocity_margin = 0.9\n"),
+               Catch::Contains("hierarchical_dlmpc.velocity_margin"));
+  REQUIRE_THAT(error_of("model_uncertainty = -1.0\n"),
+               Catch::Contains("hierarchical_dlmpc.model_uncertainty"));
+  REQUIRE_THAT(error_of("model_uncertanty = 0.1\n"),
+               Catch::Contains("hierarchical_dlmpc.model_uncertanty"));
+  // The firmware refuses a configuration outside the same ranges.
+  ControllerConfig bad = c;
+  bad.mpc.lyapunov_share = R(0);
+  REQUIRE(validate(bad) == Status::kInvalidArgument);
+}
+
 TEST_CASE("a numerical failure of a layer falls back to the bounded backstepping laws") {
   sim::Scenario s = sim::load_scenario(test::scenario_path("paper_dlmpc.toml"));
   ControllerConfig c = sim::controller_config(s, 0);
