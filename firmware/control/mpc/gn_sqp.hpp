@@ -146,9 +146,11 @@ class GaussNewtonSqp {
       real_t cost_trial = 0, merit_trial = 0;
       for (int ls = 0; ls <= s.max_line_search; ++ls) {
         for (int k = 0; k < N; ++k) w->u_trial[k] = sol->u[k] + alpha * w->du[k];
-        // Trial points without Jacobians: only the accepted one is linearised (below).
-        if (rollout(p, d, s, y, w->u_trial, &w->x_trial, nullptr, nullptr, &cost_trial,
-                    &merit_trial)) {
+        // The full step (usually accepted) is rolled out with its Jacobians; shorter trials
+        // without, and the one accepted is linearised below.
+        const bool jac = ls == 0;
+        if (rollout(p, d, s, y, w->u_trial, &w->x_trial, jac ? &w->A_trial : nullptr,
+                    jac ? &w->B_trial : nullptr, &cost_trial, &merit_trial)) {
           const real_t viol = std::fmax(R(0), d.a.dot(w->u_trial[0]) - b_eff);
           const real_t phi = merit_trial + rho * viol;
           if (phi <= phi0 + R(1e-4) * alpha * std::fmin(dir, R(0))) {
@@ -160,7 +162,13 @@ class GaussNewtonSqp {
       }
       if (!accepted) break;  // no decrease along a descent direction: rounding floor reached
       sol->u = w->u_trial;
-      if (!rollout(p, d, s, y, sol->u, &sol->x, &w->A, &w->B, &cost_trial, &merit_trial)) break;
+      if (alpha == R(1)) {
+        sol->x = w->x_trial;
+        w->A = w->A_trial;
+        w->B = w->B_trial;
+      } else if (!rollout(p, d, s, y, sol->u, &sol->x, &w->A, &w->B, &cost_trial, &merit_trial)) {
+        break;
+      }
       last_step = alpha * step;
       // First-order multiplier update at the new iterate (the merit of the next iteration is
       // the augmented Lagrangian with the new multipliers).

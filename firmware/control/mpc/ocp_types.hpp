@@ -87,6 +87,8 @@ struct OcpWorkspace {
   typename D::UTraj du, du_trial, du_newton, grad, w_lambda, dlo, dhi, fix_value;
   typename D::UTraj u_trial;
   typename D::XTraj x_trial, dx;
+  std::array<typename D::MXX, D::N> A_trial;  // Jacobians of the full-step trial
+  std::array<typename D::MXU, D::N> B_trial;
   std::array<std::array<bool, D::NU>, D::N> fixed;
   real_t mu = 0;  // Levenberg-Marquardt damping added to the input Hessian (see gn_sqp.hpp)
 };
