@@ -187,26 +187,12 @@ Status FormationController::step_astasmc(time_us t, ControlOutput* out) {
 // predicted pose trajectory to the neighbours. A numerical failure of either layer falls back
 // to the bounded backstepping laws for this step.
 Status FormationController::step_hierarchical_dlmpc(time_us t, ControlOutput* out) {
-  Dlmpc::Input in;
-  in.t = t;
-  in.eta = nav_.eta;
-  in.nu = nav_.nu;
-  in.tau_d_hat = disturbance_estimate();
-  in.neighbour_plan = &neighbour_plan_;
-  in.have_neighbour_plan = &have_neighbour_plan_;
+  const MpcInput in = mpc_input(t);
   Dlmpc::Output r;
   Dlmpc* dlmpc = std::get_if<Dlmpc>(&scheme_state_);
   if (dlmpc == nullptr) return Status::kNotReady;
   const Status s = dlmpc->step(config_, model_, in, &r);
-  if (s != Status::kOk) {
-    const Status fb = step_backstepping(t, out);
-    out->diag.scheme = Scheme::kHierarchicalDlmpc;
-    out->diag.mpc_fallback = true;
-    out->diag.mpc_position = r.position;
-    out->diag.mpc_velocity = r.velocity;
-    out->diag.solver_status = static_cast<std::uint8_t>(SolverStatus::kNumericalFailure);
-    return fb;
-  }
+  if (s != Status::kOk) return mpc_fallback(t, r.position, r.velocity, out);
   StepDiagnostics& d = out->diag;
   d = StepDiagnostics{};
   d.scheme = Scheme::kHierarchicalDlmpc;
@@ -232,6 +218,31 @@ Status FormationController::step_hierarchical_dlmpc(time_us t, ControlOutput* ou
   out->command.tau = r.tau;
   publish_plan(t, r.eta_plan, &out->plan);
   return Status::kOk;
+}
+
+// What either MPC scheme reads this step.
+MpcInput FormationController::mpc_input(time_us t) const {
+  MpcInput in;
+  in.t = t;
+  in.eta = nav_.eta;
+  in.nu = nav_.nu;
+  in.tau_d_hat = disturbance_estimate();
+  in.neighbour_plan = &neighbour_plan_;
+  in.have_neighbour_plan = &have_neighbour_plan_;
+  return in;
+}
+
+// A numerical failure of an MPC layer: the bounded backstepping laws command this step, and the
+// diagnostics say which scheme failed and with what solver statistics.
+Status FormationController::mpc_fallback(time_us t, const SolverStats& position,
+                                         const SolverStats& velocity, ControlOutput* out) {
+  const Status fb = step_backstepping(t, out);
+  out->diag.scheme = config_.scheme;
+  out->diag.mpc_fallback = true;
+  out->diag.mpc_position = position;
+  out->diag.mpc_velocity = velocity;
+  out->diag.solver_status = static_cast<std::uint8_t>(SolverStatus::kNumericalFailure);
+  return fb;
 }
 
 // An MPC's predicted poses, eta(t + k h) for k = 0..N, as the broadcast to the neighbours.
@@ -268,25 +279,12 @@ namespace auv {
 // Scheme (b): one OCP on the full dynamics; its plan's poses go to the neighbours. A numerical
 // failure falls back to the bounded backstepping laws for this step, as in scheme (a).
 Status FormationController::step_conventional_dlmpc(time_us t, ControlOutput* out) {
-  ConvDlmpc::Input in;
-  in.t = t;
-  in.eta = nav_.eta;
-  in.nu = nav_.nu;
-  in.tau_d_hat = disturbance_estimate();
-  in.neighbour_plan = &neighbour_plan_;
-  in.have_neighbour_plan = &have_neighbour_plan_;
+  const MpcInput in = mpc_input(t);
   ConvDlmpc::Output r;
   ConvDlmpc* conv = std::get_if<ConvDlmpc>(&scheme_state_);
   if (conv == nullptr) return Status::kNotReady;
   const Status s = conv->step(config_, model_, in, &r);
-  if (s != Status::kOk) {
-    const Status fb = step_backstepping(t, out);
-    out->diag.scheme = Scheme::kConventionalDlmpc;
-    out->diag.mpc_fallback = true;
-    out->diag.mpc_velocity = r.stats;
-    out->diag.solver_status = static_cast<std::uint8_t>(SolverStatus::kNumericalFailure);
-    return fb;
-  }
+  if (s != Status::kOk) return mpc_fallback(t, SolverStats{}, r.stats, out);
   StepDiagnostics& d = out->diag;
   d = StepDiagnostics{};
   d.scheme = Scheme::kConventionalDlmpc;

@@ -82,6 +82,9 @@ class FormationController {
   Status step_astasmc(time_us t, ControlOutput* out);
   Status step_hierarchical_dlmpc(time_us t, ControlOutput* out);
   Status step_conventional_dlmpc(time_us t, ControlOutput* out);
+  MpcInput mpc_input(time_us t) const;
+  Status mpc_fallback(time_us t, const SolverStats& position, const SolverStats& velocity,
+                      ControlOutput* out);
   // Body-frame lumped disturbance estimate tau_d_hat for the prediction models and laws
   // (zero for observer kind none or before the first navigation sample).
   Vec5 disturbance_estimate() const { return observer_.tau_d_hat(); }

@@ -20,6 +20,7 @@
 #include "firmware/control/controller_config.hpp"
 #include "firmware/control/mpc/full_dynamics_problem.hpp"
 #include "firmware/control/mpc/gn_sqp.hpp"
+#include "firmware/control/mpc/mpc_input.hpp"
 #include "firmware/core/status.hpp"
 #include "firmware/msg/messages.hpp"
 
@@ -32,14 +33,7 @@ class ConventionalDlmpc {
   using Solver = GaussNewtonSqp<Problem>;
   using Dims = typename Problem::Dims;
 
-  struct Input {
-    time_us t = 0;
-    Vec5 eta = Vec5::Zero();
-    Vec5 nu = Vec5::Zero();
-    Vec5 tau_d_hat = Vec5::Zero();
-    const std::array<TrajectoryBroadcast, kMaxNeighbours>* neighbour_plan = nullptr;
-    const std::array<bool, kMaxNeighbours>* have_neighbour_plan = nullptr;
-  };
+  using Input = MpcInput;
 
   struct Output {
     Vec5 tau = Vec5::Zero();

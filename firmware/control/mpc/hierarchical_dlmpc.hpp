@@ -12,6 +12,7 @@
 
 #include "firmware/control/controller_config.hpp"
 #include "firmware/control/mpc/gn_sqp.hpp"
+#include "firmware/control/mpc/mpc_input.hpp"
 #include "firmware/control/mpc/position_layer.hpp"
 #include "firmware/control/mpc/velocity_layer.hpp"
 #include "firmware/core/status.hpp"
@@ -29,14 +30,7 @@ class HierarchicalDlmpc {
   using Dims = typename PositionProblem::Dims;
 
   // What one step needs (all from the controller's messages and configuration).
-  struct Input {
-    time_us t = 0;
-    Vec5 eta = Vec5::Zero();
-    Vec5 nu = Vec5::Zero();
-    Vec5 tau_d_hat = Vec5::Zero();
-    const std::array<TrajectoryBroadcast, kMaxNeighbours>* neighbour_plan = nullptr;
-    const std::array<bool, kMaxNeighbours>* have_neighbour_plan = nullptr;
-  };
+  using Input = MpcInput;
 
   struct Output {
     Vec5 tau = Vec5::Zero();   // first force, inside the force box
