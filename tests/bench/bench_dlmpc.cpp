@@ -86,6 +86,42 @@ BENCHMARK(BM_Layer)
     ->Iterations(1)
     ->Unit(benchmark::kMillisecond);
 
+// Both layers of one recorded step (position solve, then velocity solve, as in one control
+// step), each instance timed kRepeats times and the minimum kept: on a shared machine a single
+// timing can be preempted by milliseconds, the minimum over repeats of the same input cannot,
+// so the maximum over instances of these minima is the measured worst case of the solver itself
+// (docs/solver.md). Default cap only.
+void BM_BothLayersMinOfRepeats(benchmark::State& state) {
+  constexpr int kRepeats = 7;
+  std::vector<double> us, it;
+  OcpWorkspace<Dims> w;
+  for (auto _ : state) {
+    us.clear();
+    it.clear();
+    for (const DlmpcInstance& in : instances()) {
+      double best = 1e300;
+      SolverStats sp, sv;
+      for (int r = 0; r < kRepeats; ++r) {
+        OcpSolution<Dims> ps = in.position_warm;
+        OcpSolution<Dims> vs = in.velocity_warm;
+        const auto t0 = Clock::now();
+        sp = GaussNewtonSqp<test::Dlmpc::PositionProblem>::solve(
+            in.position_problem, in.position_data, in.position_settings, &w, &ps);
+        sv = GaussNewtonSqp<test::Dlmpc::VelocityProblem>::solve(
+            in.velocity_problem, in.velocity_data, in.velocity_settings, &w, &vs);
+        const auto t1 = Clock::now();
+        benchmark::DoNotOptimize(ps);
+        benchmark::DoNotOptimize(vs);
+        best = std::min(best, std::chrono::duration<double, std::micro>(t1 - t0).count());
+      }
+      us.push_back(best);
+      it.push_back(sp.qp_iterations + sv.qp_iterations);
+    }
+  }
+  stats(state, us, it);
+}
+BENCHMARK(BM_BothLayersMinOfRepeats)->Iterations(1)->Unit(benchmark::kMillisecond);
+
 // The whole FormationController::step (reference, both layers, data, diagnostics, broadcast)
 // inside a SIL run of the paper scenario, scheme (a): every vehicle, every step.
 void BM_FullStep(benchmark::State& state) {
