@@ -1,7 +1,8 @@
 // Scheme (b): the conventional single-layer DLMPC of Wei, Shen & Shi [30], extended from 3-DOF
 // to our 5-DOF model (NOTES.md section 2). One OCP on the full dynamics (FullDynamicsProblem:
 // state [eta; nu], input tau), formation and tracking terms with the neighbours' broadcasts,
-// input box, state box (augmented Lagrangian, as scheme (a)), and the contraction constraint of [30] on the first input:
+// input box, state box (augmented Lagrangian, as scheme (a)), and the contraction constraint of
+// [30] on the first input:
 //
 //   V_b = 1/2 e^T Kp e + 1/2 s^T M_eta s,  s = eta' - eta'_rr,  eta'_rr = eta_ir' - Lambda e
 //   tau_bs = M* nu_r' + C*(nu) nu_r + D*(nu) nu_r - J^T (Kp e + Kd s) - tau_d_hat,
