@@ -48,6 +48,25 @@ SolverSettings converge(SolverSettings s) {
   return s;
 }
 
+// One layer of a recorded instance from its warm start: 0 position, 1 velocity.
+SolverStats solve_layer(const DlmpcInstance& in, int layer, bool to_convergence,
+                        OcpWorkspace<Dims>* w) {
+  if (layer == 0) {
+    OcpSolution<Dims> sol = in.position_warm;
+    const SolverSettings& s0 = in.position_settings;
+    const SolverStats st = GaussNewtonSqp<test::Dlmpc::PositionProblem>::solve(
+        in.position_problem, in.position_data, to_convergence ? converge(s0) : s0, w, &sol);
+    benchmark::DoNotOptimize(sol);
+    return st;
+  }
+  OcpSolution<Dims> sol = in.velocity_warm;
+  const SolverSettings& s0 = in.velocity_settings;
+  const SolverStats st = GaussNewtonSqp<test::Dlmpc::VelocityProblem>::solve(
+      in.velocity_problem, in.velocity_data, to_convergence ? converge(s0) : s0, w, &sol);
+  benchmark::DoNotOptimize(sol);
+  return st;
+}
+
 // layer: 0 position, 1 velocity; cap: 0 default, 1 to convergence.
 void BM_Layer(benchmark::State& state) {
   const int layer = static_cast<int>(state.range(0));
@@ -58,21 +77,8 @@ void BM_Layer(benchmark::State& state) {
     us.clear();
     it.clear();
     for (const DlmpcInstance& in : instances()) {
-      SolverStats st;
       const auto t0 = Clock::now();
-      if (layer == 0) {
-        OcpSolution<Dims> sol = in.position_warm;
-        const SolverSettings s = full ? converge(in.position_settings) : in.position_settings;
-        st = GaussNewtonSqp<test::Dlmpc::PositionProblem>::solve(in.position_problem,
-                                                                 in.position_data, s, &w, &sol);
-        benchmark::DoNotOptimize(sol);
-      } else {
-        OcpSolution<Dims> sol = in.velocity_warm;
-        const SolverSettings s = full ? converge(in.velocity_settings) : in.velocity_settings;
-        st = GaussNewtonSqp<test::Dlmpc::VelocityProblem>::solve(in.velocity_problem,
-                                                                 in.velocity_data, s, &w, &sol);
-        benchmark::DoNotOptimize(sol);
-      }
+      const SolverStats st = solve_layer(in, layer, full, &w);
       const auto t1 = Clock::now();
       us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
       it.push_back(st.qp_iterations);
@@ -102,16 +108,10 @@ void BM_BothLayersMinOfRepeats(benchmark::State& state) {
       double best = 1e300;
       SolverStats sp, sv;
       for (int r = 0; r < kRepeats; ++r) {
-        OcpSolution<Dims> ps = in.position_warm;
-        OcpSolution<Dims> vs = in.velocity_warm;
         const auto t0 = Clock::now();
-        sp = GaussNewtonSqp<test::Dlmpc::PositionProblem>::solve(
-            in.position_problem, in.position_data, in.position_settings, &w, &ps);
-        sv = GaussNewtonSqp<test::Dlmpc::VelocityProblem>::solve(
-            in.velocity_problem, in.velocity_data, in.velocity_settings, &w, &vs);
+        sp = solve_layer(in, 0, false, &w);
+        sv = solve_layer(in, 1, false, &w);
         const auto t1 = Clock::now();
-        benchmark::DoNotOptimize(ps);
-        benchmark::DoNotOptimize(vs);
         best = std::min(best, std::chrono::duration<double, std::micro>(t1 - t0).count());
       }
       us.push_back(best);

@@ -89,7 +89,7 @@ class GaussNewtonSqp {
       sol->valid = false;
       return st;
     }
-    linearise_cost(p, d, s, y, sol->u, sol->x, w);
+    linearise_cost(p, d, sol->u, sol->x, w);
 
     real_t lambda = sol->valid ? sol->lambda : R(0);
     if (!(lambda >= R(0)) || !std::isfinite(lambda)) lambda = 0;
@@ -129,7 +129,7 @@ class GaussNewtonSqp {
           break;
         }
         merit = cost + box_value(d, s, y, sol->x);
-        linearise_cost(p, d, s, y, sol->u, sol->x, w);
+        linearise_cost(p, d, sol->u, sol->x, w);
         continue;
       }
       // Exact-penalty merit: rho > lambda makes the QP step a descent direction.
@@ -175,7 +175,7 @@ class GaussNewtonSqp {
       const real_t resid = update_multipliers(d, s, sol->x, &y);
       cost = cost_trial;
       merit = resid > R(0) ? cost + box_value(d, s, y, sol->x) : merit_trial;
-      linearise_cost(p, d, s, y, sol->u, sol->x, w);
+      linearise_cost(p, d, sol->u, sol->x, w);
       if (alpha < R(1)) {
         w->mu = w->mu > R(0) ? R(4) * w->mu : mu0;
       } else {
@@ -463,12 +463,11 @@ class GaussNewtonSqp {
     return std::isfinite(*merit) && all_finite_x((*x)[N]);
   }
 
-  static void linearise_cost(const P& p, const OcpData<D>& d, const SolverSettings& s,
-                             const StateMultipliers<D>& y, const UTraj& u, const XTraj& x,
+  // Gauss-Newton model of the cost at (u, x); the state-box terms use the multipliers and the
+  // linearisation point the workspace points to (w->y, w->xbar).
+  static void linearise_cost(const P& p, const OcpData<D>& d, const UTraj& u, const XTraj& x,
                              OcpWorkspace<D>* w) {
     for (int k = 0; k < N; ++k) w->rg[k] = R(2) * d.r.cwiseProduct(u[k] - d.u_ref[k]);
-    (void)s;
-    (void)y;
     for (int k = 0; k <= N; ++k) {
       w->qg_t[k].setZero();
       w->qd_t[k].setZero();
