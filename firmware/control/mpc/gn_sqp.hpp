@@ -27,13 +27,13 @@
 //   real_t state_cost(int k, const X& x, X* grad, X* hess_diag) const;          // k = 1..N
 #pragma once
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <cmath>
 #include <limits>
 
 #include "firmware/control/mpc/box_halfspace_projection.hpp"
 #include "firmware/control/mpc/ocp_types.hpp"
+#include "firmware/control/mpc/small_cholesky.hpp"
 #include "firmware/control/mpc/solver_settings.hpp"
 
 namespace auv {
@@ -272,6 +272,159 @@ class GaussNewtonSqp {
       sol->y.hi[k] = sol->y.hi[k + 1];
       sol->y.lo[k] = sol->y.lo[k + 1];
     }
+  }
+
+  // Minimiser of the QP on the face where w->fixed components are held at their values in
+  // w->du (Riccati recursion, masked); result in w->du_newton, lambda-slope in w->w_lambda.
+  // Public for the factor-reuse test.
+  static bool riccati(const OcpData<D>& d, real_t lambda, OcpWorkspace<D>* w) {
+    // The backward sweep starts at the highest stage whose data changed since the last
+    // factorisation of this QP (its input face or its state face; the terminal stage's state
+    // face counts for stage N - 1): the stages above it keep their factors, bit for bit.
+    // Stage 0 is always redone (lambda enters there).
+    int top = N - 1;
+    if (w->fact_valid) {
+      top = w->face_top < N - 1 ? w->face_top : N - 1;
+      for (int k = N - 1; k > top && k > 0; --k) {
+        if (input_face_changed(*w, k)) top = k;
+      }
+      if (top < 0) top = 0;
+    }
+    w->face_top = -1;
+    w->fact_valid = false;  // until this sweep has finished
+    MXX P;
+    X p;
+    if (top == N - 1) {
+      P = w->qd[N].asDiagonal();
+      p = w->qg[N];
+    } else {
+      P = w->P_fact[top];  // P_{top+1}
+      p = w->p_fact[top];
+    }
+    const U hu = R(2) * d.r + U::Constant(w->mu);
+    for (int k = top; k >= 0; --k) {
+      for (int i = 0; i < NU; ++i) w->face_fact[k][i] = input_face_of(*w, k, i);
+      const MXX& A = w->A[k];
+      const MXU& B = w->B[k];
+      MUX btp;
+      btp.noalias() = B.transpose() * P;
+      MUU huu = hu.asDiagonal();
+      huu.noalias() += btp * B;
+      MUX hux;
+      hux.noalias() = btp * A;
+      U h = w->rg[k];
+      h.noalias() += B.transpose() * p;
+      if (k == 0) h += lambda * d.a;
+
+      MUU hm = huu;
+      U rhs = -h;
+      MUX rhs_x = -hux;
+      const std::array<bool, NU>& fx = w->fixed[k];
+      for (int i = 0; i < NU; ++i) {
+        if (!fx[i]) continue;
+        const real_t c = w->fix_value[k][i];
+        for (int j = 0; j < NU; ++j) {
+          if (!fx[j]) rhs[j] -= huu(j, i) * c;
+        }
+      }
+      for (int i = 0; i < NU; ++i) {
+        if (!fx[i]) continue;
+        hm.row(i).setZero();
+        hm.col(i).setZero();
+        hm(i, i) = R(1);
+        rhs[i] = w->fix_value[k][i];
+        rhs_x.row(i).setZero();
+      }
+      U inv_diag;
+      if (!cholesky_in_place<NU>(&hm, &inv_diag)) return false;
+      // One solve for the feedback and the feed-forward (and at k = 0 the lambda slope).
+      Eigen::Matrix<real_t, NU, NX + 2> sol_rhs;
+      sol_rhs.template leftCols<NX>() = rhs_x;
+      sol_rhs.col(NX) = rhs;
+      if (k == 0) {
+        sol_rhs.col(NX + 1) = -d.a;
+        for (int i = 0; i < NU; ++i) {
+          if (fx[i]) sol_rhs(i, NX + 1) = 0;
+        }
+      }
+      cholesky_solve<NU, NX + 2>(hm, inv_diag, &sol_rhs, k == 0 ? NX + 2 : NX + 1);
+      w->K[k] = sol_rhs.template leftCols<NX>();
+      w->kff[k] = sol_rhs.col(NX);
+      if (k == 0) {
+        w->w_lambda[0] = sol_rhs.col(NX + 1);
+        break;
+      }
+      const MUX& K = w->K[k];
+      const U& kf = w->kff[k];
+      // Value function of the policy u = K x + kff: Q + A'PA + K'huu K + K'hux + hux'K and
+      // q + A'p + hux'kff + K'(h + huu kff). On a stage with no held input K and kff are the
+      // unconstrained minimisers (huu K = -hux, huu kff = -h) and this collapses to
+      // Q + A'PA + hux'K, q + A'p + hux'kff (two products fewer). With held inputs the same
+      // identities hold on the free rows in exact arithmetic, but the collapsed form is
+      // first-order sensitive to rounding in K (P is a difference of nearly equal terms when R
+      // is small): in float it left a stationarity residual 10x the KKT test's tolerance, so
+      // the general (Joseph-like, second-order) form is kept there.
+      MXX pa;
+      pa.noalias() = P * A;
+      MXX pn = w->qd[k].asDiagonal();
+      pn.noalias() += A.transpose() * pa;
+      X pv = w->qg[k];
+      pv.noalias() += A.transpose() * p;
+      pv.noalias() += hux.transpose() * kf;
+      bool any_fixed = false;
+      for (int i = 0; i < NU; ++i) any_fixed = any_fixed || fx[i];
+      if (any_fixed) {
+        MUX hk;
+        hk.noalias() = huu * K;
+        pn.noalias() += K.transpose() * hk;
+        MXX cross;
+        cross.noalias() = K.transpose() * hux;
+        pn += cross + cross.transpose();
+        U t = h;
+        t.noalias() += huu * kf;
+        pv.noalias() += K.transpose() * t;
+      } else {
+        pn.noalias() += hux.transpose() * K;
+      }
+      P = R(0.5) * (pn + pn.transpose());
+      p = pv;
+      w->P_fact[k - 1] = P;
+      w->p_fact[k - 1] = p;
+    }
+    X dx = X::Zero();
+    X ds = X::Zero();
+    for (int k = 0; k < N; ++k) {
+      w->du_newton[k] = w->kff[k];
+      w->du_newton[k].noalias() += w->K[k] * dx;
+      if (k > 0) w->w_lambda[k].noalias() = w->K[k] * ds;
+      X nx;
+      nx.noalias() = w->A[k] * dx + w->B[k] * w->du_newton[k];
+      dx = nx;
+      X ns;
+      ns.noalias() = w->A[k] * ds + w->B[k] * w->w_lambda[k];
+      ds = ns;
+    }
+    for (int k = 0; k < N; ++k) {
+      if (!all_finite_u(w->du_newton[k])) return false;
+    }
+    w->fact_valid = true;
+    return true;
+  }
+
+  // Input i of stage k: 0 free, 1 held at its lower bound, 2 held at its upper bound (a held
+  // input's value is always one of the two bounds dlo, dhi; with dlo == dhi either code is
+  // the same value).
+  static std::uint8_t input_face_of(const OcpWorkspace<D>& w, int k, int i) {
+    if (!w.fixed[k][i]) return 0;
+    return w.fix_value[k][i] == w.dhi[k][i] ? 2 : 1;
+  }
+
+  // Whether stage k's input face differs from the one it was last factorised on.
+  static bool input_face_changed(const OcpWorkspace<D>& w, int k) {
+    for (int i = 0; i < NU; ++i) {
+      if (input_face_of(w, k, i) != w.face_fact[k][i]) return true;
+    }
+    return false;
   }
 
  private:
@@ -514,7 +667,10 @@ class GaussNewtonSqp {
             qg[i] -= t0;
           }
         }
-        if (hi_on != w->box_hi_on[k][i] || lo_on != w->box_lo_on[k][i]) changed = true;
+        if (hi_on != w->box_hi_on[k][i] || lo_on != w->box_lo_on[k][i]) {
+          changed = true;
+          if (k > w->face_top) w->face_top = k;
+        }
         w->box_hi_on[k][i] = hi_on;
         w->box_lo_on[k][i] = lo_on;
       }
@@ -592,105 +748,6 @@ class GaussNewtonSqp {
       v += box_model_value(d, w, k + 1, dx);
     }
     return v;
-  }
-
-  // Minimiser of the QP on the face where w->fixed components are held at their values in
-  // w->du (Riccati recursion, masked); result in w->du_newton, lambda-slope in w->w_lambda.
-  static bool riccati(const OcpData<D>& d, real_t lambda, OcpWorkspace<D>* w) {
-    MXX P = w->qd[N].asDiagonal();
-    X p = w->qg[N];
-    const U hu = R(2) * d.r + U::Constant(w->mu);
-    for (int k = N - 1; k >= 0; --k) {
-      const MXX& A = w->A[k];
-      const MXU& B = w->B[k];
-      MUX btp;
-      btp.noalias() = B.transpose() * P;
-      MUU huu = hu.asDiagonal();
-      huu.noalias() += btp * B;
-      MUX hux;
-      hux.noalias() = btp * A;
-      U h = w->rg[k];
-      h.noalias() += B.transpose() * p;
-      if (k == 0) h += lambda * d.a;
-
-      MUU hm = huu;
-      U rhs = -h;
-      MUX rhs_x = -hux;
-      const std::array<bool, NU>& fx = w->fixed[k];
-      for (int i = 0; i < NU; ++i) {
-        if (!fx[i]) continue;
-        const real_t c = w->fix_value[k][i];
-        for (int j = 0; j < NU; ++j) {
-          if (!fx[j]) rhs[j] -= huu(j, i) * c;
-        }
-      }
-      for (int i = 0; i < NU; ++i) {
-        if (!fx[i]) continue;
-        hm.row(i).setZero();
-        hm.col(i).setZero();
-        hm(i, i) = R(1);
-        rhs[i] = w->fix_value[k][i];
-        rhs_x.row(i).setZero();
-      }
-      const Eigen::LLT<MUU> llt(hm);
-      if (llt.info() != Eigen::Success) return false;
-      w->kff[k] = llt.solve(rhs);
-      for (int c = 0; c < NX; ++c) w->K[k].col(c) = llt.solve(rhs_x.col(c));
-      if (k == 0) {
-        U ra = -d.a;
-        for (int i = 0; i < NU; ++i) {
-          if (fx[i]) ra[i] = 0;
-        }
-        w->w_lambda[0] = llt.solve(ra);
-        break;
-      }
-      const MUX& K = w->K[k];
-      const U& kf = w->kff[k];
-      // Value function of the policy u = K x + kff. On a stage with no held input K and kff
-      // are the unconstrained minimisers (huu K = -hux, huu kff = -h), and the general form
-      // below collapses to Q + A'PA + hux'K, q + A'p + hux'kff (two products fewer).
-      bool any_fixed = false;
-      for (int i = 0; i < NU; ++i) any_fixed = any_fixed || fx[i];
-      MXX pa;
-      pa.noalias() = P * A;
-      MXX pn = w->qd[k].asDiagonal();
-      pn.noalias() += A.transpose() * pa;
-      X pv = w->qg[k];
-      pv.noalias() += A.transpose() * p;
-      pv.noalias() += hux.transpose() * kf;
-      if (any_fixed) {
-        MUX hk;
-        hk.noalias() = huu * K;
-        pn.noalias() += K.transpose() * hk;
-        MXX cross;
-        cross.noalias() = K.transpose() * hux;
-        pn += cross + cross.transpose();
-        U t = h;
-        t.noalias() += huu * kf;
-        pv.noalias() += K.transpose() * t;
-      } else {
-        pn.noalias() += hux.transpose() * K;
-      }
-      P = R(0.5) * (pn + pn.transpose());
-      p = pv;
-    }
-    X dx = X::Zero();
-    X ds = X::Zero();
-    for (int k = 0; k < N; ++k) {
-      w->du_newton[k] = w->kff[k];
-      w->du_newton[k].noalias() += w->K[k] * dx;
-      if (k > 0) w->w_lambda[k].noalias() = w->K[k] * ds;
-      X nx;
-      nx.noalias() = w->A[k] * dx + w->B[k] * w->du_newton[k];
-      dx = nx;
-      X ns;
-      ns.noalias() = w->A[k] * ds + w->B[k] * w->w_lambda[k];
-      ds = ns;
-    }
-    for (int k = 0; k < N; ++k) {
-      if (!all_finite_u(w->du_newton[k])) return false;
-    }
-    return true;
   }
 
   // Projected Newton on the box for fixed lambda. Returns true when w->du is the exact box-QP
@@ -805,6 +862,7 @@ class GaussNewtonSqp {
                        int* left, OcpWorkspace<D>* w, bool* exact, bool* relaxed) {
     *exact = false;
     *relaxed = false;
+    w->fact_valid = false;  // new linearisation: every stage is factorised afresh
     real_t bq = d.b - d.a.dot(u0);
     const real_t tol = s.halfspace_tol * (R(1) + std::fabs(d.b));
     for (int k = 0; k < N; ++k) {

@@ -15,6 +15,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cstdint>
 
 #include "firmware/core/config.hpp"
 
@@ -90,6 +91,14 @@ struct OcpWorkspace {
   std::array<typename D::MXX, D::N> A_trial;  // Jacobians of the full-step trial
   std::array<typename D::MXU, D::N> B_trial;
   std::array<std::array<bool, D::NU>, D::N> fixed;
+  // Riccati factors kept between the factorisations of one QP (gn_sqp.hpp, riccati): a stage
+  // whose face and all later stages' faces are unchanged keeps its K, kff and value function.
+  std::array<typename D::MXX, D::N - 1> P_fact;  // value-function Hessian P_k at index k - 1
+  std::array<typename D::X, D::N - 1> p_fact;    // value-function gradient p_k at index k - 1
+  std::array<std::array<std::uint8_t, D::NU>, D::N> face_fact;  // input face each stage was
+                                                                // factorised on (gn_sqp.hpp)
+  int face_top = -1;        // highest stage whose state face changed since the last factorisation
+  bool fact_valid = false;  // the kept factors belong to the current QP data
   real_t mu = 0;  // Levenberg-Marquardt damping added to the input Hessian (see gn_sqp.hpp)
 };
 
