@@ -94,7 +94,7 @@ struct Scenario {
   double hier_lyapunov_share = 0.5;
 
   // Optional [mpc] table: DLMPC solver settings (docs/scenario.md). Defaults = the firmware's.
-  int mpc_max_sqp_iterations = 3;
+  int mpc_max_sqp_iterations = 2;
   int mpc_max_qp_iterations = 24;
   std::string mpc_input_cost = "offset_free";  // or "literal" (the paper's |u|^2_R)
   double mpc_state_penalty = 1e4;

@@ -36,7 +36,7 @@ constexpr const char* to_string(SolverStatus s) {
 }
 
 struct SolverSettings {
-  std::uint16_t max_sqp_iterations = 3;  // outer cap: Gauss-Newton linearisations per solve
+  std::uint16_t max_sqp_iterations = 2;  // outer cap: Gauss-Newton linearisations per solve
   std::uint16_t max_qp_iterations = 24;  // inner cap: Riccati factorisations per QP
   std::uint8_t max_line_search = 10;     // backtracking halvings (SQP merit and QP arc)
   // Converged when the SQP step is below step_tol (inf-norm, in input units) after an exactly
