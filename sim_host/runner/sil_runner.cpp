@@ -221,7 +221,9 @@ RunLog run_sil(const Scenario& s, const RunOptions& options) {
       const ReferenceSample r = helix_reference(ref, static_cast<real_t>(t));
       for (std::size_t i = 0; i < n; ++i) {
         ControlOutput out;
-        if (options.on_controller_step_begin) options.on_controller_step_begin(i);
+        if (options.on_controller_step_begin) {
+          options.on_controller_step_begin(i, controllers[i], t_us);
+        }
         const Status st = controllers[i].step(t_us, &out);
         if (options.on_controller_step) options.on_controller_step(i, controllers[i]);
         if (st != Status::kOk) {

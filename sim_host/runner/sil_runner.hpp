@@ -44,9 +44,9 @@ struct RunOptions {
   bool progress = false;  // print a progress line on stderr (for runs longer than a second)
   // Called after every control step, e.g. for a live check; may be empty.
   std::function<void(const RunLog&)> on_step;
-  // Called right before / after vehicle i's controller steps (e.g. to time the step or to
-  // record solver instances).
-  std::function<void(std::size_t)> on_controller_step_begin;
+  // Called right before / after vehicle i's controller steps at time t_us (e.g. to time the
+  // step, to replay it on a copy of the controller, or to record solver instances).
+  std::function<void(std::size_t, const FormationController&, time_us)> on_controller_step_begin;
   std::function<void(std::size_t, const FormationController&)> on_controller_step;
 };
 

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <memory>
 #include <vector>
 
 #include "firmware/control/formation_controller.hpp"
@@ -122,23 +123,37 @@ void BM_BothLayersMinOfRepeats(benchmark::State& state) {
 }
 BENCHMARK(BM_BothLayersMinOfRepeats)->Iterations(1)->Unit(benchmark::kMillisecond);
 
-// The whole FormationController::step (reference, both layers, data, diagnostics, broadcast)
-// inside a SIL run of the paper scenario, scheme (a): every vehicle, every step.
+sim::Scenario paper_full_step_scenario(bool to_convergence) {
+  sim::Scenario s = sim::load_scenario(test::scenario_path("paper_dlmpc.toml"));
+  s.duration = 120.0;
+  if (to_convergence) {
+    s.mpc_max_sqp_iterations = 400;
+    s.mpc_max_qp_iterations = 20000;
+  }
+  return s;
+}
+
+void memory_counters(benchmark::State& state) {
+  state.counters["controller_bytes"] = static_cast<double>(sizeof(FormationController));
+  state.counters["dlmpc_bytes"] = static_cast<double>(sizeof(FormationController::Dlmpc));
+  state.counters["workspace_bytes"] = static_cast<double>(sizeof(OcpWorkspace<Dims>));
+}
+
+// The whole FormationController::step (reference, observer, both layers, data, diagnostics,
+// broadcast) inside a SIL run of the paper scenario, scheme (a): every vehicle, every step,
+// each step timed once as it happens.
 void BM_FullStep(benchmark::State& state) {
   const bool full = state.range(0) != 0;
   std::vector<double> us, it;
   for (auto _ : state) {
     us.clear();
     it.clear();
-    sim::Scenario s = sim::load_scenario(test::scenario_path("paper_dlmpc.toml"));
-    s.duration = 120.0;
-    if (full) {
-      s.mpc_max_sqp_iterations = 400;
-      s.mpc_max_qp_iterations = 20000;
-    }
+    const sim::Scenario s = paper_full_step_scenario(full);
     Clock::time_point t0;
     sim::RunOptions opt;
-    opt.on_controller_step_begin = [&](std::size_t) { t0 = Clock::now(); };
+    opt.on_controller_step_begin = [&](std::size_t, const FormationController&, time_us) {
+      t0 = Clock::now();
+    };
     opt.on_controller_step = [&](std::size_t, const FormationController&) {
       const auto t1 = Clock::now();
       us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
@@ -149,9 +164,7 @@ void BM_FullStep(benchmark::State& state) {
     sim::run_sil(s, opt);
   }
   stats(state, us, it);
-  state.counters["controller_bytes"] = static_cast<double>(sizeof(FormationController));
-  state.counters["dlmpc_bytes"] = static_cast<double>(sizeof(FormationController::Dlmpc));
-  state.counters["workspace_bytes"] = static_cast<double>(sizeof(OcpWorkspace<Dims>));
+  memory_counters(state);
 }
 BENCHMARK(BM_FullStep)
     ->Arg(0)
@@ -159,6 +172,40 @@ BENCHMARK(BM_FullStep)
     ->ArgNames({"to_convergence"})
     ->Iterations(1)
     ->Unit(benchmark::kMillisecond);
+
+// The same full steps at the default cap, each replayed kRepeats times on a copy of the
+// controller taken right before the step (same state, same inputs, so the same computation)
+// and the minimum kept: free of the multi-millisecond preemptions a shared machine inflicts
+// on single timings (docs/solver.md). The SIL itself continues with the real controller.
+void BM_FullStepMinOfRepeats(benchmark::State& state) {
+  constexpr int kRepeats = 7;
+  std::vector<double> us, it;
+  const auto copy = std::make_unique<FormationController>();
+  for (auto _ : state) {
+    us.clear();
+    it.clear();
+    const sim::Scenario s = paper_full_step_scenario(false);
+    sim::RunOptions opt;
+    opt.on_controller_step_begin = [&](std::size_t, const FormationController& c, time_us t) {
+      double best = 1e300;
+      ControlOutput out;
+      for (int r = 0; r < kRepeats; ++r) {
+        *copy = c;
+        const auto t0 = Clock::now();
+        copy->step(t, &out);
+        const auto t1 = Clock::now();
+        benchmark::DoNotOptimize(out);
+        best = std::min(best, std::chrono::duration<double, std::micro>(t1 - t0).count());
+      }
+      us.push_back(best);
+      it.push_back(out.diag.iterations);
+    };
+    sim::run_sil(s, opt);
+  }
+  stats(state, us, it);
+  memory_counters(state);
+}
+BENCHMARK(BM_FullStepMinOfRepeats)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
