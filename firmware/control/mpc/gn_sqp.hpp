@@ -275,7 +275,8 @@ class GaussNewtonSqp {
   }
 
   // Minimiser of the QP on the face where w->fixed components are held at their values in
-  // w->du (Riccati recursion, masked); result in w->du_newton, lambda-slope in w->w_lambda.
+  // w->du (Riccati recursion, masked); result in w->du_newton, the lambda slope of u_0 in
+  // w->w_lambda[0] (the rest: lambda_path).
   // Public for the factor-reuse test.
   static bool riccati(const OcpData<D>& d, real_t lambda, OcpWorkspace<D>* w) {
     // The backward sweep starts at the highest stage whose data changed since the last
@@ -347,7 +348,11 @@ class GaussNewtonSqp {
           if (fx[i]) sol_rhs(i, NX + 1) = 0;
         }
       }
-      cholesky_solve<NU, NX + 2>(hm, inv_diag, &sol_rhs, k == 0 ? NX + 2 : NX + 1);
+      if (k == 0) {
+        cholesky_solve<NU, NX + 2>(hm, inv_diag, &sol_rhs);
+      } else {
+        cholesky_solve<NU, NX + 2, NX + 1>(hm, inv_diag, &sol_rhs);
+      }
       w->K[k] = sol_rhs.template leftCols<NX>();
       w->kff[k] = sol_rhs.col(NX);
       if (k == 0) {
@@ -392,23 +397,31 @@ class GaussNewtonSqp {
       w->p_fact[k - 1] = p;
     }
     X dx = X::Zero();
-    X ds = X::Zero();
     for (int k = 0; k < N; ++k) {
       w->du_newton[k] = w->kff[k];
       w->du_newton[k].noalias() += w->K[k] * dx;
-      if (k > 0) w->w_lambda[k].noalias() = w->K[k] * ds;
       X nx;
       nx.noalias() = w->A[k] * dx + w->B[k] * w->du_newton[k];
       dx = nx;
-      X ns;
-      ns.noalias() = w->A[k] * ds + w->B[k] * w->w_lambda[k];
-      ds = ns;
     }
     for (int k = 0; k < N; ++k) {
       if (!all_finite_u(w->du_newton[k])) return false;
     }
     w->fact_valid = true;
     return true;
+  }
+
+  // The lambda slope of the whole face solution, w_lambda[1..N-1], propagated forward from
+  // w_lambda[0] with the last factorisation's gains (only needed when the face was solved
+  // exactly, so riccati leaves it to the caller).
+  static void lambda_path(OcpWorkspace<D>* w) {
+    X ds = X::Zero();
+    for (int k = 0; k < N; ++k) {
+      if (k > 0) w->w_lambda[k].noalias() = w->K[k] * ds;
+      X ns;
+      ns.noalias() = w->A[k] * ds + w->B[k] * w->w_lambda[k];
+      ds = ns;
+    }
   }
 
   // Input i of stage k: 0 free, 1 held at its lower bound, 2 held at its upper bound (a held
@@ -916,6 +929,7 @@ class GaussNewtonSqp {
       // move there directly; box_qp then only checks that the face still holds.
       on_face_newton = box_exact;
       if (box_exact) {
+        lambda_path(w);
         for (int k = 0; k < N; ++k) {
           w->du[k] =
               clip_box<NU>(U(w->du[k] + (next - lam) * w->w_lambda[k]), w->dlo[k], w->dhi[k]);

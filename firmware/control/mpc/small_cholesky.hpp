@@ -37,12 +37,12 @@ bool cholesky_in_place(Eigen::Matrix<real_t, n, n>* a, Eigen::Matrix<real_t, n, 
 
 // Solves L L^T X = B in place for the first `cols` (<= m) columns of *b (L and inv_diag from
 // cholesky_in_place).
-template <int n, int m>
+template <int n, int m, int cols = m>
 void cholesky_solve(const Eigen::Matrix<real_t, n, n>& l,
-                    const Eigen::Matrix<real_t, n, 1>& inv_diag, Eigen::Matrix<real_t, n, m>* b,
-                    int cols = m) {
+                    const Eigen::Matrix<real_t, n, 1>& inv_diag, Eigen::Matrix<real_t, n, m>* b) {
+  static_assert(cols <= m, "more columns than the matrix has");
   Eigen::Matrix<real_t, n, m>& x = *b;
-  for (int c = 0; c < m && c < cols; ++c) {
+  for (int c = 0; c < cols; ++c) {
     for (int i = 0; i < n; ++i) {  // L y = b
       real_t s = x(i, c);
       for (int k = 0; k < i; ++k) s -= l(i, k) * x(k, c);
