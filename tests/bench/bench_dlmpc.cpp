@@ -179,15 +179,20 @@ BENCHMARK(BM_FullStep)
 // on single timings (docs/solver.md). The SIL itself continues with the real controller.
 void BM_FullStepMinOfRepeats(benchmark::State& state) {
   constexpr int kRepeats = 7;
+  constexpr double kGoalUs = 300.0;  // issue 4's host goal for the maximum
   std::vector<double> us, it;
+  double first_max = 0;
+  int first_over = 0, best_over = 0;
   const auto copy = std::make_unique<FormationController>();
   for (auto _ : state) {
     us.clear();
     it.clear();
+    first_max = 0;
+    first_over = best_over = 0;
     const sim::Scenario s = paper_full_step_scenario(false);
     sim::RunOptions opt;
     opt.on_controller_step_begin = [&](std::size_t, const FormationController& c, time_us t) {
-      double best = 1e300;
+      double best = 1e300, first = 0;
       ControlOutput out;
       for (int r = 0; r < kRepeats; ++r) {
         *copy = c;
@@ -195,15 +200,25 @@ void BM_FullStepMinOfRepeats(benchmark::State& state) {
         copy->step(t, &out);
         const auto t1 = Clock::now();
         benchmark::DoNotOptimize(out);
-        best = std::min(best, std::chrono::duration<double, std::micro>(t1 - t0).count());
+        const double dt = std::chrono::duration<double, std::micro>(t1 - t0).count();
+        if (r == 0) first = dt;
+        best = std::min(best, dt);
       }
       us.push_back(best);
       it.push_back(out.diag.iterations);
+      first_max = std::max(first_max, first);
+      if (first > kGoalUs) ++first_over;
+      if (best > kGoalUs) ++best_over;
     };
     sim::run_sil(s, opt);
   }
   stats(state, us, it);
   memory_counters(state);
+  // The first replay of each step is a single timing like BM_FullStep's: how many steps exceed
+  // the goal once, and how many still do in their best replay (the code's own cost).
+  state.counters["first_max_us"] = first_max;
+  state.counters["first_over_300us"] = first_over;
+  state.counters["min_over_300us"] = best_over;
 }
 BENCHMARK(BM_FullStepMinOfRepeats)->Iterations(1)->Unit(benchmark::kMillisecond);
 

@@ -47,6 +47,9 @@ class GaussNewtonSqp {
   static constexpr int NX = D::NX;
   static constexpr int NU = D::NU;
   static constexpr int N = D::N;
+  // Riccati value update on stages with held inputs: the general form in float, the collapsed
+  // one in double (see riccati).
+  static constexpr bool kJosephOnHeldStages = sizeof(real_t) < sizeof(double);
   using X = typename D::X;
   using U = typename D::U;
   using MXX = typename D::MXX;
@@ -365,10 +368,12 @@ class GaussNewtonSqp {
       // q + A'p + hux'kff + K'(h + huu kff). On a stage with no held input K and kff are the
       // unconstrained minimisers (huu K = -hux, huu kff = -h) and this collapses to
       // Q + A'PA + hux'K, q + A'p + hux'kff (two products fewer). With held inputs the same
-      // identities hold on the free rows in exact arithmetic, but the collapsed form is
-      // first-order sensitive to rounding in K (P is a difference of nearly equal terms when R
-      // is small): in float it left a stationarity residual 10x the KKT test's tolerance, so
-      // the general (Joseph-like, second-order) form is kept there.
+      // identities hold on the free rows (the held rows of K are zero), so the collapsed form
+      // is exact there too, but it is first-order sensitive to rounding in K (P is a difference
+      // of nearly equal terms when R is small): in float it left a stationarity residual of
+      // 1.15x the KKT test's tolerance, so float keeps the general (Joseph-like, second-order)
+      // form on such stages; double uses the collapsed one (three 5x5 products fewer, -15 %
+      // on the worst instance; docs/solver.md).
       MXX pa;
       pa.noalias() = P * A;
       MXX pn = w->qd[k].asDiagonal();
@@ -378,7 +383,7 @@ class GaussNewtonSqp {
       pv.noalias() += hux.transpose() * kf;
       bool any_fixed = false;
       for (int i = 0; i < NU; ++i) any_fixed = any_fixed || fx[i];
-      if (any_fixed) {
+      if (kJosephOnHeldStages && any_fixed) {
         MUX hk;
         hk.noalias() = huu * K;
         pn.noalias() += K.transpose() * hk;
