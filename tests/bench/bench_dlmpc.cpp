@@ -49,23 +49,25 @@ SolverSettings converge(SolverSettings s) {
   return s;
 }
 
+template <class Problem>
+SolverStats solve_from(const Problem& p, const OcpData<Dims>& d, const SolverSettings& s0,
+                       const OcpSolution<Dims>& warm, bool to_convergence, OcpWorkspace<Dims>* w) {
+  OcpSolution<Dims> sol = warm;
+  const SolverStats st =
+      GaussNewtonSqp<Problem>::solve(p, d, to_convergence ? converge(s0) : s0, w, &sol);
+  benchmark::DoNotOptimize(sol);
+  return st;
+}
+
 // One layer of a recorded instance from its warm start: 0 position, 1 velocity.
 SolverStats solve_layer(const DlmpcInstance& in, int layer, bool to_convergence,
                         OcpWorkspace<Dims>* w) {
   if (layer == 0) {
-    OcpSolution<Dims> sol = in.position_warm;
-    const SolverSettings& s0 = in.position_settings;
-    const SolverStats st = GaussNewtonSqp<test::Dlmpc::PositionProblem>::solve(
-        in.position_problem, in.position_data, to_convergence ? converge(s0) : s0, w, &sol);
-    benchmark::DoNotOptimize(sol);
-    return st;
+    return solve_from(in.position_problem, in.position_data, in.position_settings, in.position_warm,
+                      to_convergence, w);
   }
-  OcpSolution<Dims> sol = in.velocity_warm;
-  const SolverSettings& s0 = in.velocity_settings;
-  const SolverStats st = GaussNewtonSqp<test::Dlmpc::VelocityProblem>::solve(
-      in.velocity_problem, in.velocity_data, to_convergence ? converge(s0) : s0, w, &sol);
-  benchmark::DoNotOptimize(sol);
-  return st;
+  return solve_from(in.velocity_problem, in.velocity_data, in.velocity_settings, in.velocity_warm,
+                    to_convergence, w);
 }
 
 // layer: 0 position, 1 velocity; cap: 0 default, 1 to convergence.

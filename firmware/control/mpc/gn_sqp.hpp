@@ -416,6 +416,7 @@ class GaussNewtonSqp {
     return true;
   }
 
+ private:
   // The lambda slope of the whole face solution, w_lambda[1..N-1], propagated forward from
   // w_lambda[0] with the last factorisation's gains (only needed when the face was solved
   // exactly, so riccati leaves it to the caller).
@@ -445,7 +446,6 @@ class GaussNewtonSqp {
     return false;
   }
 
- private:
   // Gradient of the NLP cost at the current iterate (the QP gradient at du = 0, lambda = 0).
   static void cost_gradient(const OcpData<D>& d, OcpWorkspace<D>* w) {
     for (int k = 0; k < N; ++k) w->du_trial[k].setZero();
