@@ -26,7 +26,7 @@ target_compile_definitions(auv_observers PRIVATE AUV_SOURCE_DIR="${PROJECT_SOURC
 # `auv_sil compare` finds scripts/plot_results.py in the source tree by default.
 target_compile_definitions(auv_sil PRIVATE AUV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-# End-to-end checks of the command line (issue 5): bad scheme names are rejected with the
+# End-to-end checks of the command line: bad scheme names are rejected with the
 # field and the known names; a small Monte Carlo campaign runs in parallel processes and merges.
 if(AUV_BUILD_HOST)
   set(AUV_SCENARIOS ${CMAKE_CURRENT_SOURCE_DIR}/scenarios)

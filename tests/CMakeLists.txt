@@ -14,7 +14,7 @@ foreach(src ${AUV_UNIT_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE auv_sim auv_no_heap Catch2::Catch2WithMain)
-  # CAN protocol, HAL and the CAN SIL (issue 6).
+  # CAN protocol, HAL and the CAN SIL.
   target_link_libraries(${name} PRIVATE auv_can_host)
   target_compile_options(${name} PRIVATE -Wall -Wextra -Werror)
   target_compile_definitions(${name} PRIVATE
@@ -23,7 +23,7 @@ foreach(src ${AUV_UNIT_TESTS})
   catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES LABELS unit)
 endforeach()
 
-# Multi-process SIL over CAN on the userspace bus (issue 6): works on kernels without CAN.
+# Multi-process SIL over CAN on the userspace bus: works on kernels without CAN.
 # (The SocketCAN variant runs inside the VM: scripts/vcan_vm/run.sh.)
 add_test(NAME can_sil_multiprocess_hub_fd
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/can/multiprocess_sil.sh ${PROJECT_BINARY_DIR}
@@ -47,7 +47,7 @@ if(AUV_VCAN_VM_TEST)
   set_tests_properties(can_sil_vcan_vm PROPERTIES LABELS "can;vm" TIMEOUT 900)
 endif()
 
-# IPOPT cross-check of the DLMPC solver (issue 4): test-only dependency, double builds only.
+# IPOPT cross-check of the DLMPC solver: test-only dependency, double builds only.
 find_package(PkgConfig)
 if(PkgConfig_FOUND AND NOT AUV_REAL_FLOAT)
   pkg_check_modules(IPOPT IMPORTED_TARGET ipopt)
@@ -66,7 +66,7 @@ if(AUV_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
 
-# Float against double for scheme (a) (issue 4): needs a float build's auv_sil, e.g.
+# Float against double for scheme (a): needs a float build's auv_sil, e.g.
 #   cmake -B build -DAUV_FLOAT_COMPARE_DIR=$PWD/build-float   (after building build-float)
 set(AUV_FLOAT_COMPARE_DIR "" CACHE PATH "Float build directory for the float/double agreement test")
 if(AUV_FLOAT_COMPARE_DIR AND NOT AUV_REAL_FLOAT)

@@ -7,7 +7,7 @@
 namespace auv {
 
 #if !defined(AUV_REAL_FLOAT)
-// Static memory of one vehicle's controller, all solver workspaces included (issue 4).
+// Static memory of one vehicle's controller, all solver workspaces included.
 static_assert(sizeof(FormationController) <= 64 * 1024, "controller exceeds 64 KiB");
 #endif
 

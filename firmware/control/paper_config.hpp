@@ -11,7 +11,7 @@ namespace auv {
 
 inline constexpr std::uint8_t kPaperVehicleCount = 4;
 
-// Vehicle `index` (0-based, < 4) of the paper's diamond, with the ring topology of NOTES.md.
+// Vehicle `index` (0-based, < 4) of the paper's diamond, ring topology (docs/paper_gaps.md).
 // Returns kInvalidArgument for an index outside the fleet.
 Status paper_controller_config(std::uint8_t index, ControllerConfig* out);
 

@@ -22,7 +22,7 @@ struct VehicleParams {
   real_t z_b;         // centre of buoyancy (m)
 };
 
-// Set A (NOTES.md section 1): fully actuated torpedo-type AUV after Repoulias & Papadopoulos,
+// Set A (docs/model.md): fully actuated torpedo-type AUV after Repoulias & Papadopoulos,
 // Ocean Engineering 34 (2007), extended to 5-DOF as in public AUV formation simulations.
 VehicleParams vehicle_params_set_a();
 

@@ -1,6 +1,6 @@
 // The virtual leader's reference trajectory: the helix of paper equation (27),
 //   x_r = x_c + a cos(w t), y_r = y_c + a sin(w t), z_r = z0 + c t,
-// with psi_r and theta_r taken from the path tangent (NOTES.md section 1):
+// with psi_r and theta_r taken from the path tangent (docs/paper_gaps.md):
 //   psi_r = atan2(y_r', x_r'),  theta_r = atan2(-z_r', sqrt(x_r'^2 + y_r'^2))
 // so that a vehicle moving along the tangent with w = 0 has z' = -U sin(theta).
 // All derivatives are analytic.

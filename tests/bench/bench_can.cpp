@@ -1,4 +1,4 @@
-// Timing of the CAN protocol and the vehicle program's periodic step (issue 6).
+// Timing of the CAN protocol and the vehicle program's periodic step.
 //   build/tests/bench_can --benchmark_min_time=0.2
 // Figures go to docs/protocol.md ("Cost"), with the command and the machine.
 #include <benchmark/benchmark.h>

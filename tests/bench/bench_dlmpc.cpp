@@ -1,4 +1,4 @@
-// Timing of the hierarchical DLMPC (issue 4): per layer and per full control step, over the
+// Timing of the hierarchical DLMPC: per layer and per full control step, over the
 // paper scenario's recorded problem instances, at the default iteration cap and to convergence.
 // Figures and the command are in docs/solver.md. Each benchmark times every instance
 // individually (steady_clock around one solve) and reports median / p99 / max as counters.
@@ -181,7 +181,7 @@ BENCHMARK(BM_FullStep)
 // on single timings (docs/solver.md). The SIL itself continues with the real controller.
 void BM_FullStepMinOfRepeats(benchmark::State& state) {
   constexpr int kRepeats = 7;
-  constexpr double kGoalUs = 300.0;  // issue 4's host goal for the maximum
+  constexpr double kGoalUs = 300.0;  // host goal for the maximum (us)
   std::vector<double> us, it;
   double first_max = 0;
   int first_over = 0, best_over = 0;

@@ -1,5 +1,5 @@
 #!/bin/bash
-# Multi-process SIL over CAN (issue 6): the simulator and one auv_fw process per vehicle on one
+# Multi-process SIL over CAN: the simulator and one auv_fw process per vehicle on one
 # bus, lockstep, checked bit for bit against the in-process run_sil(). A malformed frame
 # (classic, no data: no tail byte) addressed to vehicle 2's navigation id is put on the bus at
 # t = 1 s; vehicle 2's firmware must count it as malformed and the run must still be identical.

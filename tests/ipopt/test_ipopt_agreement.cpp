@@ -1,4 +1,4 @@
-// Cross-check of the hand-written Gauss-Newton SQP against IPOPT (issue 4): the same NLP (same
+// Cross-check of the hand-written Gauss-Newton SQP against IPOPT: the same NLP (same
 // RK4 prediction, cost, input box and Lyapunov halfspace, built from the same problem data) on
 // instances recorded along the paper scenario, start-up transient included.
 //

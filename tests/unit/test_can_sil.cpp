@@ -1,4 +1,4 @@
-// SIL over CAN (issue 6): candump logs, lockstep equivalence of the CAN SIL with the in-process
+// SIL over CAN: candump logs, lockstep equivalence of the CAN SIL with the in-process
 // run_sil(), mode transitions on missing navigation and on neighbour silence, log replay.
 #include <catch2/catch.hpp>
 #include <cstdio>

@@ -36,7 +36,7 @@ TEST_CASE("paper scenario, backstepping: all four AUVs converge, no force beyond
   INFO(format_summary(m, "backstepping"));
   // Converged by the metrics' definition (docs/metrics.md) "well inside" the 300 s run: the
   // straight-line distance at the velocity box bounds the fastest possible convergence at
-  // ~12 s (NOTES.md); a quarter of the run is a generous upper bound.
+  // ~12 s (docs/paper_gaps.md); a quarter of the run is a generous upper bound.
   REQUIRE(m.convergence_time >= 0);
   REQUIRE(m.convergence_time < 75.0);
   for (double t : m.vehicle_convergence_time) REQUIRE(t >= 0);

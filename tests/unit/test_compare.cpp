@@ -1,4 +1,4 @@
-// SIL regression of the comparison (issue 5): each available scheme in the paper scenario,
+// SIL regression of the comparison: each available scheme in the paper scenario,
 // the results folder and its table, determinism, the harder sea, bad scheme names, and the
 // Monte Carlo merge.
 #include <unistd.h>
@@ -308,7 +308,7 @@ TEST_CASE("Without Python/matplotlib the compare still finishes, prints the tabl
 
 TEST_CASE("scheme (a) stays within its stated bounds in the paper scenario") {
   // Bounds stated in docs/results.md ("Regression bounds of scheme (a)"): convergence no
-  // earlier than the straight-line limit of the velocity box (~11 s for AUV 1, NOTES.md) and
+  // earlier than the velocity box's straight-line limit (~11 s, AUV 1; docs/paper_gaps.md) and
   // no later than 25 s; steady AUV-3 error below 5 mm (about two times the measured 1.9 mm
   // offset); no force, velocity-box or state-box violation of the true state (the velocity
   // layer's first-force box keeps the one-step velocity inside the box, docs/solver.md); every

@@ -1,4 +1,4 @@
-// Hierarchical DLMPC (issue 4): exact projection, solver optimality and feasibility, start-up
+// Hierarchical DLMPC: exact projection, solver optimality and feasibility, start-up
 // feasibility of the bounded Lyapunov constraints, warm start, literal-cost offset, closed loop.
 #include <algorithm>
 #include <catch2/catch.hpp>

@@ -1,4 +1,4 @@
-// HAL backends (issue 6): in-memory bus, userspace hub bus (real sockets between threads),
+// HAL backends: in-memory bus, userspace hub bus (real sockets between threads),
 // SocketCAN (opens where the kernel has CAN, reports why not where it has not).
 #include <errno.h>
 #include <sys/socket.h>

@@ -1,4 +1,4 @@
-// CAN protocol (issue 6): catalogue codec round trips at the range limits, transfer framing
+// CAN protocol: catalogue codec round trips at the range limits, transfer framing
 // and reassembly under loss / reordering / duplication, the decoder's drop accounting, and
 // consistency of docs/auv_formation.dbc with the catalogue.
 #include <catch2/catch.hpp>

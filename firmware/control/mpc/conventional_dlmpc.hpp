@@ -1,5 +1,5 @@
 // Scheme (b): the conventional single-layer DLMPC of Wei, Shen & Shi [30], extended from 3-DOF
-// to our 5-DOF model (NOTES.md section 2). One OCP on the full dynamics (FullDynamicsProblem:
+// to our 5-DOF model (docs/baselines.md). One OCP on the full dynamics (FullDynamicsProblem:
 // state [eta; nu], input tau), formation and tracking terms with the neighbours' broadcasts,
 // input box, state box (augmented Lagrangian, as scheme (a)), and the contraction constraint of
 // [30] on the first input:
