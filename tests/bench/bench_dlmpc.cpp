@@ -1,6 +1,6 @@
 // Timing of the hierarchical DLMPC: per layer and per full control step, over the
 // paper scenario's recorded problem instances, at the default iteration cap and to convergence.
-// Command: docs/solver.md; figures: docs/log/. Each
+// Command: docs/solver.md; figures: docs/log/. Each benchmark times every instance
 // individually (steady_clock around one solve) and reports median / p99 / max as counters.
 #include <benchmark/benchmark.h>
 
