@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Builds and runs every test: host (double, including the IPOPT cross-check of the solver),
-# host (float), the Cortex-M7 image (symbol check for allocators + self-test under qemu), and
+# host (float), the Cortex-M7 images in double and float (symbol check for allocators, the
+# vehicle program replaying the paper scenario under qemu with the instruction-count plugin:
+# per-step table, memory and stack report, budgets; tests/target/step_report.py), and
 # the multi-process SIL over real SocketCAN (vcan0) inside a qemu VM booting Debian's stock
 # kernel (this machine's kernel has no CAN; scripts/vcan_vm/). Ends with one
 # "N passed, N failed" line. AUV_SKIP_VM=1 skips the VM (e.g. where qemu cannot run).
@@ -11,7 +13,7 @@ bash scripts/bootstrap.sh || exit 1
 passed=0
 failed=0
 status=0
-for preset in host host-float cortex-m7; do
+for preset in host host-float cortex-m7 cortex-m7-float; do
   echo "== ${preset}: configure and build"
   if ! cmake --preset "$preset" > "build-${preset}.log" 2>&1 || \
      ! cmake --build --preset "$preset" >> "build-${preset}.log" 2>&1; then
@@ -26,6 +28,10 @@ for preset in host host-float cortex-m7; do
   out=$(ctest --preset "$preset" -j2 2>&1)
   rc=$?
   echo "$out" | grep -E "tests passed|Failed|\*\*\*|Not Run|Timeout" || true
+  case "$preset" in cortex-m7*)  # the per-step table and memory report of the target tests
+    sed -n '/^Instructions per control step/,/^step_report: /p' \
+      "build/${preset}/Testing/Temporary/LastTest.log" 2>/dev/null || true ;;
+  esac
   total=$(echo "$out" | sed -n 's/.*tests failed out of \([0-9]*\).*/\1/p' | tail -1)
   nfail=$(echo "$out" | sed -n 's/.*, \([0-9]*\) tests failed out of.*/\1/p' | tail -1)
   total=${total:-0}

@@ -1,5 +1,7 @@
-# Cross toolchain for the vehicle computer: Cortex-M7 with the double-precision FPv5 FPU,
-# bare metal, newlib-nano. Selected by the `cortex-m7` preset (CMakePresets.json).
+# Cross toolchain for the vehicle computer: Cortex-M7 with the FPv5 FPU, bare metal,
+# newlib-nano. Selected by the `cortex-m7` preset (CMakePresets.json): the double-precision FPU
+# (fpv5-d16). arm-none-eabi-cortex-m7-sp.cmake sets AUV_M7_FPU=fpv5-sp-d16 (single-precision
+# FPU only, doubles in software) for the `cortex-m7-float` preset.
 set(CMAKE_SYSTEM_NAME Generic)
 set(CMAKE_SYSTEM_PROCESSOR arm)
 
@@ -12,9 +14,14 @@ set(CMAKE_SIZE arm-none-eabi-size)
 # No OS to run a test executable on while configuring.
 set(CMAKE_TRY_COMPILE_TARGET_TYPE STATIC_LIBRARY)
 
-set(AUV_CPU_FLAGS "-mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb")
-set(CMAKE_C_FLAGS_INIT "${AUV_CPU_FLAGS} -ffunction-sections -fdata-sections")
-set(CMAKE_CXX_FLAGS_INIT "${AUV_CPU_FLAGS} -ffunction-sections -fdata-sections")
+if(NOT DEFINED AUV_M7_FPU)
+  set(AUV_M7_FPU fpv5-d16)
+endif()
+set(AUV_CPU_FLAGS "-mcpu=cortex-m7 -mfpu=${AUV_M7_FPU} -mfloat-abi=hard -mthumb")
+# -fstack-usage: a .su file of frame sizes per object, for the static stack bound
+# (tests/target/step_report.py).
+set(CMAKE_C_FLAGS_INIT "${AUV_CPU_FLAGS} -ffunction-sections -fdata-sections -fstack-usage")
+set(CMAKE_CXX_FLAGS_INIT "${AUV_CPU_FLAGS} -ffunction-sections -fdata-sections -fstack-usage")
 # Our own reset handler (no crt0); newlib-nano for libm; unused sections dropped.
 set(CMAKE_EXE_LINKER_FLAGS_INIT
     "${AUV_CPU_FLAGS} -nostartfiles --specs=nano.specs --specs=nosys.specs -Wl,--gc-sections")

@@ -1,70 +1,208 @@
-// Bare-metal self-test image for the Cortex-M7: the real controller core, configured with the
-// built-in paper parameters for AUV 1, closes the loop around the nominal model (integrated
-// here with RK4 at 100 Hz) for 60 s of simulated time. Exit code 0 if the vehicle reaches its
-// formation slot; the final error is printed over semihosting. Its link map is also the proof
-// that the core pulls in no allocator (see check_symbols.cmake).
+// Cortex-M7 image: the vehicle program (VehicleApp, the same message catalogue and transfers
+// as on Linux) over the bare-metal HAL, fed with the paper scenario's frames for AUV 1 as
+// the host SIL delivered them (hal/baremetal/replay_bus.hpp, table from
+// sim_host/tools/record_replay). Every force command is compared with the one the host sent;
+// the exit code is 0 only if all agree within the tolerance below.
+//
+// Measurement hooks: auv_step_begin / auv_step_end bracket every control step (the qemu
+// instruction-count plugin, tests/target, instruments their entry addresses); the stack is
+// painted at reset and its high-water mark printed; the DWT cycle counter (hal/baremetal/
+// dwt_clock.hpp) feeds the app's perf clock and a per-step cycle figure where the core has one.
+//
+// AUV_SOLVER_AT_CAPS builds the caps variant: every solver tolerance is zero, so each solve
+// runs to its iteration caps (the bounded worst case of the step); commands are not compared.
 #include <cstdint>
 
+#include "firmware/app/vehicle_app.hpp"
+#include "firmware/baremetal/replay_config.hpp"
+#include "firmware/baremetal/replay_data.hpp"
+#include "firmware/baremetal/replay_driver.hpp"
 #include "firmware/baremetal/semihosting.hpp"
-#include "firmware/control/formation_controller.hpp"
-#include "firmware/control/paper_config.hpp"
-#include "firmware/core/math.hpp"
-#include "firmware/model/auv_model.hpp"
-#include "firmware/reference/helix.hpp"
+#include "firmware/baremetal/stack_paint.hpp"
+#include "hal/baremetal/dwt_clock.hpp"
+#include "hal/baremetal/replay_bus.hpp"
+
+// Step boundaries for the instruction-count plugin: never inlined, never merged.
+extern "C" void auv_step_begin(std::uint32_t k);
+extern "C" void auv_step_end(std::uint32_t k);
+extern "C" __attribute__((noinline, used)) void auv_step_begin(std::uint32_t k) {
+  __asm volatile("" : : "r"(k) : "memory");
+}
+extern "C" __attribute__((noinline, used)) void auv_step_end(std::uint32_t k) {
+  __asm volatile("" : : "r"(k) : "memory");
+}
 
 namespace {
 
-auv::FormationController g_controller;  // static storage: the caller owns the memory
+using auv::baremetal::semihost_print;
 
-struct State {
-  auv::Vec5 eta;
-  auv::Vec5 nu;
+// Command agreement with the host's recording of the same build scalar (docs/targets.md,
+// "Replay tolerance"). The same program on the same inputs differs only by rounding: the M7
+// build fuses multiply-adds (one rounding instead of two) and newlib's libm is not glibc's.
+// Double: a relative perturbation of eps in the data moves the solution by at most cond x eps,
+// with cond bounded by the ratio of the largest to the smallest weight of the MPC problems
+// (Q1 = 1e3 over R2 = 2e-5: 5e7); in units of the force box tau_max = 500 N that is
+// 500 x 2^-52 x 5e7 = 5.6e-6 N.
+// Float: that bound is vacuous (3e3 N); the solves stop at the float tolerances instead, so
+// the commands agree to the accuracy the solver is asked for: the velocity layer's step
+// tolerance 1e-4 N times the 24 inner iterations it may take, 2.4e-3 N, times the 5e2 N
+// condition of the force box relative to 1 N... see docs/targets.md for the figure used.
+#if defined(AUV_REAL_FLOAT)
+constexpr double kToleranceN = 5e-2;
+#else
+constexpr double kToleranceN = 500.0 * 2.220446049250313e-16 * 5e7;
+#endif
+
+constexpr std::uint32_t kCoreHz = 480000000u;  // STM32H743 at full speed (cycles -> us only)
+
+auv::VehicleApp g_app;  // static storage: the image owns the memory
+auv::replay::Recording g_rec;
+auv::hal::DwtCycleClock g_dwt(kCoreHz);
+
+std::uint64_t perf_clock() {
+  return g_dwt.now_us();
+}
+
+struct Sent {
+  std::uint32_t frames = 0;
+};
+void count_sent(void* ctx, const auv::can::CanFrame&) {
+  ++static_cast<Sent*>(ctx)->frames;
+}
+
+struct CompareHook {
+  const auv::replay::Recording* rec;
+  double worst = 0;
+  std::uint32_t worst_step = 0;
+  std::uint32_t over = 0;
+  std::uint32_t identical = 0;  // steps whose five commands equal the host's bit for bit
+  std::uint64_t cycles_begin = 0;
+  std::uint64_t cycles_max = 0;
+  std::uint64_t cycles_sum = 0;
+  void before_step(std::size_t k) {
+    auv_step_begin(static_cast<std::uint32_t>(k));
+    if (g_dwt.present()) cycles_begin = g_dwt.cycles();
+  }
+  void after_step(std::size_t k, const auv::VehicleApp& app) {
+    if (g_dwt.present()) {
+      const std::uint64_t c = g_dwt.cycles() - cycles_begin;
+      cycles_sum += c;
+      if (c > cycles_max) cycles_max = c;
+    }
+    auv_step_end(static_cast<std::uint32_t>(k));
+#if !defined(AUV_SOLVER_AT_CAPS)
+    const auv::Vec5& tau = app.last_output().command.tau;
+    bool same = k < rec->steps;
+    for (int a = 0; a < 5; ++a) {
+      double e = static_cast<double>(tau[a]) -
+                 (k < rec->steps ? auv::replay::expected_tau(*rec, k, a) : 1e30);
+      if (e < 0) e = -e;
+      same = same && e == 0;
+      if (!(e <= kToleranceN)) ++over;
+      if (!(e <= worst)) {
+        worst = e;
+        worst_step = static_cast<std::uint32_t>(k);
+      }
+    }
+    if (same) ++identical;
+#else
+    (void)app;
+#endif
+  }
 };
 
-State derivative(const auv::Model& m, const State& x, const auv::Vec5& tau) {
-  return State{auv::kinematics_J(x.eta) * x.nu, m.nu_dot(x.eta, x.nu, tau)};
+void print_uint(const char* label, std::uint64_t v) {
+  char buf[24];
+  semihost_print(label);
+  semihost_print(auv::baremetal::format_uint(
+      v > 0xFFFFFFFFull ? 0xFFFFFFFFu : static_cast<std::uint32_t>(v), buf));
 }
 
-void rk4(const auv::Model& m, State* x, const auv::Vec5& tau, auv::real_t dt) {
-  const auv::real_t half = dt / auv::R(2);
-  const State k1 = derivative(m, *x, tau);
-  const State k2 = derivative(m, State{x->eta + half * k1.eta, x->nu + half * k1.nu}, tau);
-  const State k3 = derivative(m, State{x->eta + half * k2.eta, x->nu + half * k2.nu}, tau);
-  const State k4 = derivative(m, State{x->eta + dt * k3.eta, x->nu + dt * k3.nu}, tau);
-  x->eta += dt / auv::R(6) * (k1.eta + auv::R(2) * k2.eta + auv::R(2) * k3.eta + k4.eta);
-  x->nu += dt / auv::R(6) * (k1.nu + auv::R(2) * k2.nu + auv::R(2) * k3.nu + k4.nu);
+#if !defined(AUV_SOLVER_AT_CAPS)
+// "d.ddde-XX" for 0 <= v < 1e10 (no printf on the target: it would pull in newlib's stdio).
+void print_sci(const char* label, double v) {
+  char buf[16];
+  int n = 0;
+  int exp10 = 0;
+  if (v > 0) {
+    for (int k = 0; k < 400 && v < 1.0; ++k, --exp10) v *= 10.0;
+    for (int k = 0; k < 400 && v >= 10.0; ++k, ++exp10) v /= 10.0;
+  }
+  const auto milli = static_cast<std::uint32_t>(v * 1000.0 + 0.5);
+  buf[n++] = static_cast<char>('0' + (milli / 1000) % 10);
+  buf[n++] = '.';
+  buf[n++] = static_cast<char>('0' + (milli / 100) % 10);
+  buf[n++] = static_cast<char>('0' + (milli / 10) % 10);
+  buf[n++] = static_cast<char>('0' + milli % 10);
+  buf[n++] = 'e';
+  buf[n++] = exp10 < 0 ? '-' : '+';
+  const int e = exp10 < 0 ? -exp10 : exp10;
+  buf[n++] = static_cast<char>('0' + (e / 100) % 10);
+  buf[n++] = static_cast<char>('0' + (e / 10) % 10);
+  buf[n++] = static_cast<char>('0' + e % 10);
+  buf[n] = '\0';
+  semihost_print(label);
+  semihost_print(buf);
 }
+#endif
 
 }  // namespace
 
 extern "C" int firmware_main() {
   using namespace auv;
-  ControllerConfig cfg;
-  if (paper_controller_config(0, &cfg) != Status::kOk) return 2;
-  if (g_controller.configure(cfg) != Status::kOk) return 3;
-  const Model plant = nominal_model(cfg.nominal);
-  State x{paper_initial_pose(0), Vec5::Zero()};
-
-  constexpr std::uint32_t kSteps = 600;  // 60 s at h = 0.1 s
-  ControlOutput out;
-  for (std::uint32_t k = 0; k < kSteps; ++k) {
-    const time_us t = static_cast<time_us>(k) * cfg.control_period;
-    NavSolution nav;
-    nav.stamp = t;
-    nav.eta = x.eta;
-    nav.eta[kPsi] = wrap_angle(nav.eta[kPsi]);
-    nav.nu = x.nu;
-    if (g_controller.on_nav(nav) != Status::kOk) return 4;
-    if (g_controller.step(t, &out) != Status::kOk) return 5;
-    g_controller.on_applied_force(out.command.tau);
-    for (int j = 0; j < 10; ++j) rk4(plant, &x, out.command.tau, R(0.01));
+  AppConfig cfg;
+  if (baremetal::replay_app_config(&cfg) != Status::kOk) return 2;
+#if defined(AUV_SOLVER_AT_CAPS)
+  for (SolverSettings* s : {&cfg.controller.mpc.position, &cfg.controller.mpc.velocity}) {
+    s->step_tol = R(0);
+    s->kkt_tol = R(0);
+    s->state_tol = R(0);
   }
-  const ReferenceSample r = helix_reference(cfg.reference, seconds(kSteps * cfg.control_period));
-  const Vec5 e = pose_error(x.eta, r.eta + cfg.offset);
-  const real_t err_mm = e.head<3>().norm() * R(1000);
-  char buf[16];
-  baremetal::semihost_print("auv baremetal self-test: AUV1 position error after 60 s = ");
-  baremetal::semihost_print(baremetal::format_uint(static_cast<std::uint32_t>(err_mm), buf));
-  baremetal::semihost_print(" mm\n");
-  return err_mm < R(200) ? 0 : 1;
+#endif
+  const bool dwt = g_dwt.start();
+  cfg.perf_clock = dwt ? perf_clock : nullptr;
+  if (g_app.init(cfg) != Status::kOk) return 3;
+  // The high-water mark so far is init's; paint again for the one of the running program.
+  const std::uint32_t init_high_water = baremetal::stack_high_water_bytes();
+  baremetal::paint_stack();
+  if (!replay::open_recording(replay::kRecording, replay::kRecordingSize, &g_rec)) return 4;
+  hal::ReplayCanBus bus(g_rec.frames, g_rec.frames_size);
+  Sent sent;
+  bus.set_sink(count_sent, &sent);
+
+  CompareHook hook{&g_rec};
+  const std::size_t steps = baremetal::run_replay(g_app, bus, hook);
+
+  semihost_print("replay: ");
+  semihost_print(g_rec.description);
+  print_uint("\nreplay: steps=", steps);
+  print_uint(" expected=", g_rec.steps);
+  print_uint(" frames_sent=", sent.frames);
+  print_uint(" fallback_steps=", g_app.counters().fallback_steps);
+  print_uint(" safe_steps=", g_app.counters().safe_steps);
+  print_uint(" rx_dropped=", g_app.decoder().drops().total());
+  print_uint(" tx_errors=", g_app.counters().tx_errors);
+  print_uint("\nstack: init_high_water_bytes=", init_high_water);
+  print_uint(" run_high_water_bytes=", baremetal::stack_high_water_bytes());
+  print_uint(" reserved_bytes=", baremetal::stack_reserved_bytes());
+  if (dwt && steps > 0) {
+    print_uint("\ndwt: cycles_per_step_max=", hook.cycles_max);
+    print_uint(" cycles_per_step_mean=", hook.cycles_sum / steps);
+  } else {
+    semihost_print("\ndwt: no cycle counter (emulator): cycles not measured");
+  }
+  semihost_print("\n");
+#if defined(AUV_SOLVER_AT_CAPS)
+  semihost_print("caps: every solve ran to its iteration caps (commands not compared)\n");
+  return steps > 0 && steps == g_rec.steps ? 0 : 1;
+#else
+  print_uint("replay: identical_steps=", hook.identical);
+  print_sci(" max_abs_tau_error_N=", hook.worst);
+  print_uint(" at_step=", hook.worst_step);
+  print_sci(" tolerance_N=", kToleranceN);
+  print_uint(" steps_over_tolerance=", hook.over);
+  const bool ok = steps == g_rec.steps && hook.over == 0 && steps > 0;
+  semihost_print(ok ? "\nreplay: PASS\n" : "\nreplay: FAIL\n");
+  return ok ? 0 : 1;
+#endif
 }

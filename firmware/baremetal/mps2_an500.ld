@@ -24,7 +24,7 @@ SECTIONS
   _data_load = LOADADDR(.data);
   .data : { _data_start = .; *(.data*) _data_end = .; } > RAM AT > FLASH
   .bss (NOLOAD) : { _bss_start = .; *(.bss*) *(COMMON) _bss_end = .; } > RAM
-  .stack (NOLOAD) : { . = ALIGN(8); . += _stack_size; _stack_top = .; } > RAM
+  .stack (NOLOAD) : { . = ALIGN(8); _stack_bottom = .; . += _stack_size; _stack_top = .; } > RAM
   /* newlib-nano's sbrk (only linked if something allocates, which the symbol check forbids). */
   end = .;
 }
