@@ -52,7 +52,8 @@ SOFT_DP = re.compile(
     r"^(__aeabi_(dadd|dsub|drsub|dmul|ddiv|dneg|dcmp\w*|cdcmp\w*|cdrcmp\w*)|"
     r"__(add|sub|mul|div|neg)df3|__(eq|ne|lt|le|gt|ge|un|cmp)df2|"
     r"(sin|cos|tan|asin|acos|atan|atan2|exp|log|log10|pow|sqrt|fmod|hypot|remainder|floor|"
-    r"ceil|round|trunc|fabs|cbrt|expm1|log1p|sinh|cosh|tanh)|__ieee754_\w+|__kernel_\w+)$")
+    r"ceil|round|trunc|fabs|cbrt|expm1|log1p|sinh|cosh|tanh|nearbyint|rint|ldexp|frexp|scalbn)|"
+    r"__ieee754_\w*[^f]|__kernel_\w*[^f])$")
 
 
 def run(cmd, **kw):

@@ -13,10 +13,12 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <iostream>
+#include <iterator>
 #include <memory>
 #include <sstream>
 #include <vector>
@@ -64,12 +66,15 @@ struct CheckHook {
   const std::vector<std::array<double, 5>>* expected;
   std::size_t first_bad = SIZE_MAX;
   double worst = 0;
+  double sum_err2 = 0, sum_tau2 = 0;  // over all steps and axes
   void before_step(std::size_t) {}
   void after_step(std::size_t k, const auv::VehicleApp& app) {
     const auv::Vec5& tau = app.last_output().command.tau;
     for (int a = 0; a < 5; ++a) {
       const double got = static_cast<double>(tau[a]);
       const double want = k < expected->size() ? (*expected)[k][a] : 0.0;
+      sum_err2 += (got - want) * (got - want);
+      sum_tau2 += want * want;
       if (k >= expected->size() || std::memcmp(&got, &want, sizeof got) != 0) {
         if (first_bad == SIZE_MAX) first_bad = k;
         worst = std::max(worst, std::abs(got - want));
@@ -78,14 +83,55 @@ struct CheckHook {
   }
 };
 
+// Replays a recording into this build's VehicleApp (replay_app_config) and prints the largest
+// difference from the recorded commands.
+int replay_only(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  const std::string bin((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auv::replay::Recording rec;
+  if (!in.good() && !in.eof()) {
+    std::cerr << "auv_record_replay: cannot read " << path << "\n";
+    return 1;
+  }
+  if (!auv::replay::open_recording(reinterpret_cast<const std::uint8_t*>(bin.data()), bin.size(),
+                                   &rec)) {
+    std::cerr << "auv_record_replay: " << path << ": not a replay recording\n";
+    return 1;
+  }
+  std::vector<std::array<double, 5>> expected(rec.steps);
+  for (std::size_t k = 0; k < rec.steps; ++k) {
+    for (int a = 0; a < 5; ++a) expected[k][a] = auv::replay::expected_tau(rec, k, a);
+  }
+  auv::AppConfig cfg;
+  auto app = std::make_unique<auv::VehicleApp>();
+  if (auv::baremetal::replay_app_config(&cfg) != auv::Status::kOk ||
+      app->init(cfg) != auv::Status::kOk) {
+    std::cerr << "auv_record_replay: the replay configuration does not initialise\n";
+    return 1;
+  }
+  auv::hal::ReplayCanBus bus(rec.frames, rec.frames_size);
+  CheckHook hook{&expected};
+  const std::size_t steps = auv::baremetal::run_replay(*app, bus, hook);
+  const double n = static_cast<double>(5 * steps);
+  std::printf(
+      "%s (%s) replayed by the %s build: %zu steps, max |d tau| = %.3e N, rms |d tau| = %.3e N, "
+      "rms |tau| = %.3e N\n",
+      path.c_str(), rec.description, sizeof(auv::real_t) == 8 ? "double" : "float", steps,
+      hook.worst, std::sqrt(hook.sum_err2 / n), std::sqrt(hook.sum_tau2 / n));
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App cli{"auv_record_replay: one vehicle's SIL frames and commands for the replay image"};
-  std::string scenario_path, scheme = "hierarchical_dlmpc", out_path, check_path;
+  std::string scenario_path, scheme = "hierarchical_dlmpc", out_path, check_path, replay_path;
   int vehicle = 1;
   double seconds = 20.0;
-  cli.add_option("-s,--scenario", scenario_path, "scenario file")->required();
+  cli.add_option("-s,--scenario", scenario_path, "scenario file");
+  cli.add_option("--replay", replay_path,
+                 "replay this recording into this build's app and print the largest command "
+                 "difference (e.g. the double recording into the float build)");
   cli.add_option("--scheme", scheme, "controller scheme (scenario spelling)");
   cli.add_option("--vehicle", vehicle, "vehicle to record (1-based)")->check(CLI::Range(1, 16));
   cli.add_option("--seconds", seconds, "span recorded from the start (s)")
@@ -94,6 +140,11 @@ int main(int argc, char** argv) {
   cli.add_option("--check", check_path,
                  "compare with this file instead of writing; exit 3 if it differs");
   CLI11_PARSE(cli, argc, argv);
+  if (!replay_path.empty()) return replay_only(replay_path);
+  if (scenario_path.empty()) {
+    std::cerr << "auv_record_replay: --scenario is required\n";
+    return 2;
+  }
   if (out_path.empty() == check_path.empty()) {
     std::cerr << "auv_record_replay: give exactly one of --output and --check\n";
     return 2;
