@@ -58,11 +58,13 @@ add_test(NAME baremetal_no_heap_symbols
 
 # Budgets (docs/targets.md): worst / median instructions of a control step of scheme (a),
 # flash, RAM (data + bss + measured stack high-water + margin).
+# The worst-step budget also holds for the cold-start worst case (the caps image).
 if(AUV_REAL_FLOAT)
-  set(AUV_BUDGET_ARGS --worst-budget 2000000 --median-budget 800000 --ram-budget 65536
-                      --precision float)
+  set(AUV_WORST_BUDGET 2000000)
+  set(AUV_BUDGET_ARGS --median-budget 800000 --ram-budget 65536)
 else()
-  set(AUV_BUDGET_ARGS --worst-budget 2600000 --ram-budget 98304 --precision double)
+  set(AUV_WORST_BUDGET 2600000)
+  set(AUV_BUDGET_ARGS --ram-budget 98304)
 endif()
 # RAM budget: reported, not yet enforced, until VehicleApp holds one controller and only the
 # configured scheme's workspace (docs/targets.md); pass --enforce-ram to enforce it.
@@ -79,7 +81,7 @@ if(AUV_QEMU_ARM AND AUV_PYTHON3 AND AUV_HOST_CC)
       set(extra ${AUV_BUDGET_ARGS} ${AUV_RAM_ENFORCE})
     else()
       set(test_name baremetal_solver_caps_qemu_mps2_an500)
-      set(extra --caps --precision ${AUV_REPLAY_SCALAR})
+      set(extra --caps)
     endif()
     add_test(NAME ${test_name}
       COMMAND ${AUV_PYTHON3} ${AUV_REPORT}
@@ -90,6 +92,7 @@ if(AUV_QEMU_ARM AND AUV_PYTHON3 AND AUV_HOST_CC)
               --su-dir ${CMAKE_BINARY_DIR}
               --flash-budget 262144 --table-symbol _ZN3auv6replay10kRecordingE
               --out ${CMAKE_CURRENT_BINARY_DIR}/${variant}.steps
+              --precision ${AUV_REPLAY_SCALAR} --worst-budget ${AUV_WORST_BUDGET}
               ${extra})
     set_tests_properties(${test_name} PROPERTIES TIMEOUT 600)
   endforeach()

@@ -9,9 +9,11 @@
 // painted at reset and its high-water mark printed; the DWT cycle counter (hal/baremetal/
 // dwt_clock.hpp) feeds the app's perf clock and a per-step cycle figure where the core has one.
 //
-// AUV_SOLVER_AT_CAPS builds the caps variant: every solver tolerance is the smallest positive
-// value, so no solve converges and each runs to its iteration caps (the bounded worst case of
-// the step); commands are not compared.
+// AUV_SOLVER_AT_CAPS builds the worst-case variant: every solver tolerance is the smallest
+// positive value, so no solve converges and each runs to its iteration caps (or its line
+// search's rounding floor), and the app is initialised again at every control instant, so
+// every step is a cold start (the start-up worst case) at a recorded state; commands are not
+// compared.
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -78,6 +80,7 @@ void count_sent(void* ctx, const auv::can::CanFrame&) {
 
 struct CompareHook {
   const auv::replay::Recording* rec;
+  const auv::AppConfig* cfg;
   double worst = 0;
   std::uint32_t worst_step = 0;
   std::uint32_t over = 0;
@@ -88,6 +91,15 @@ struct CompareHook {
   std::uint64_t cycles_begin = 0;
   std::uint64_t cycles_max = 0;
   std::uint64_t cycles_sum = 0;
+  void at_instant(std::uint64_t t) {
+#if defined(AUV_SOLVER_AT_CAPS)
+    // Cold start at every control instant: init forgets the estimates, the warm starts and
+    // the neighbours' plans, so each step is a start-up step at the recorded state.
+    if (t % cfg->controller.control_period == 0 && g_app.init(*cfg) != auv::Status::kOk) ++over;
+#else
+    (void)t;
+#endif
+  }
   void before_step(std::size_t k) {
     auv_step_begin(static_cast<std::uint32_t>(k));
     if (g_dwt.present()) cycles_begin = g_dwt.cycles();
@@ -186,7 +198,7 @@ extern "C" int firmware_main() {
   Sent sent;
   bus.set_sink(count_sent, &sent);
 
-  CompareHook hook{&g_rec};
+  CompareHook hook{&g_rec, &cfg};
   const std::size_t steps = baremetal::run_replay(g_app, bus, hook);
 
   semihost_print("replay: ");
@@ -211,8 +223,10 @@ extern "C" int firmware_main() {
   }
   semihost_print("\n");
 #if defined(AUV_SOLVER_AT_CAPS)
-  semihost_print("caps: every solve ran to its iteration caps (commands not compared)\n");
-  return steps > 0 && steps == g_rec.steps ? 0 : 1;
+  semihost_print(
+      "caps: cold start at every control instant, every solve at its caps or line-search floor");
+  semihost_print(" (commands not compared)\n");
+  return steps > 0 && steps == g_rec.steps && hook.over == 0 ? 0 : 1;
 #else
   print_uint("replay: identical_steps=", hook.identical);
   print_sci(" max_abs_tau_error_N=", hook.worst);

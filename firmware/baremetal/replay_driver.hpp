@@ -14,7 +14,8 @@
 
 namespace auv::baremetal {
 
-// Hook: void before_step(std::size_t k); void after_step(std::size_t k, const VehicleApp&).
+// Hook: void at_instant(std::uint64_t t) (before the instant's frames);
+//       void before_step(std::size_t k); void after_step(std::size_t k, const VehicleApp&).
 // Returns the number of steps run.
 template <class Hook>
 std::size_t run_replay(VehicleApp& app, hal::ReplayCanBus& bus, Hook& hook) {
@@ -22,6 +23,7 @@ std::size_t run_replay(VehicleApp& app, hal::ReplayCanBus& bus, Hook& hook) {
   time_us clock = 0;  // the vehicle's clock: advanced to each step's time (lockstep)
   std::uint64_t instant = 0;
   while (bus.next_instant(&instant)) {
+    hook.at_instant(instant);
     can::CanFrame f;
     // Bounded by the frames of this instant in the (finite) table.
     while (bus.receive(&f, 0) == hal::RecvResult::kFrame) {

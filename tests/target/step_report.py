@@ -270,7 +270,8 @@ def main():
     ap.add_argument("--ram-budget", type=int, default=0)
     ap.add_argument("--enforce-ram", action="store_true")
     ap.add_argument("--table-symbol", default="", help="replay table, excluded from product flash")
-    ap.add_argument("--caps", action="store_true", help="solver-at-caps image: no budgets")
+    ap.add_argument("--caps", action="store_true",
+                    help="worst-case image (cold starts, solver at caps): worst budget only")
     ap.add_argument("--startup-steps", type=int, default=10)
     a = ap.parse_args()
     failures = []
@@ -314,7 +315,7 @@ def main():
               f"{percentile(cyc, 50) / CORE_MHZ:>8.0f} {cyc[-1] / CORE_MHZ:>8.0f}")
         return tot, cyc
 
-    label = "solver at caps" if a.caps else "paper replay"
+    label = "cold start at every step, solver at caps" if a.caps else "paper replay"
     print(f"\nInstructions per control step, {a.precision} build ({label}; qemu TCG plugin):")
     print(f"  {'steps':<22} {'n':>5} {'median':>10} {'p99':>10} {'max':>10} {'VFP':>7} "
           f"{'VFP@max':>7} {'est.us50':>8} {'est.usmax':>8}")
@@ -336,13 +337,12 @@ def main():
             failures.append(f"float step runs {soft_max} instructions in software double helpers")
         if dp_max != 0:
             failures.append(f"float step runs {dp_max} double-precision VFP instructions")
-    if not a.caps:
-        if a.worst_budget and tot[-1] > a.worst_budget:
-            failures.append(f"worst step {tot[-1]:,} instructions > budget {a.worst_budget:,}")
-        if a.median_budget and percentile(tot, 50) > a.median_budget:
-            failures.append(f"median step {percentile(tot, 50):,} > budget {a.median_budget:,}")
-        print(f"  budgets: worst <= {a.worst_budget:,}" +
-              (f", median <= {a.median_budget:,}" if a.median_budget else ""))
+    if a.worst_budget and tot[-1] > a.worst_budget:
+        failures.append(f"worst step ({label}) {tot[-1]:,} instructions > budget {a.worst_budget:,}")
+    if a.median_budget and not a.caps and percentile(tot, 50) > a.median_budget:
+        failures.append(f"median step {percentile(tot, 50):,} > budget {a.median_budget:,}")
+    print(f"  budgets: worst <= {a.worst_budget:,}" +
+          (f", median <= {a.median_budget:,}" if a.median_budget and not a.caps else ""))
 
     # ---- memory ----
     secs = sections_from_map(a.map)
@@ -382,7 +382,8 @@ def main():
     margin = max(4096, hw // 4)
     ram = data + bss + hw + margin
     print(f"  RAM: .data {data:,} + .bss {bss:,} + stack high-water {hw:,} (painted, measured in "
-          f"qemu) + margin {margin:,} (25 %, at least 4 KiB) = {ram:,} B (budget {a.ram_budget:,} B);"
+          f"qemu) + margin {margin:,} (25 %, at least 4 KiB) = {ram:,} B "
+          f"({'budget ' + format(a.ram_budget, ',') + ' B' if a.ram_budget else 'no budget'});"
           f" stack reserved {stack_res:,} B")
     if a.ram_budget and ram > a.ram_budget:
         msg = f"RAM {ram:,} B > budget {a.ram_budget:,} B"

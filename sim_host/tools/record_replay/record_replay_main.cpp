@@ -67,6 +67,7 @@ struct CheckHook {
   std::size_t first_bad = SIZE_MAX;
   double worst = 0;
   double sum_err2 = 0, sum_tau2 = 0;  // over all steps and axes
+  void at_instant(std::uint64_t) {}
   void before_step(std::size_t) {}
   void after_step(std::size_t k, const auv::VehicleApp& app) {
     const auv::Vec5& tau = app.last_output().command.tau;
