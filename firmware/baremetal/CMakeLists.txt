@@ -72,8 +72,8 @@ set(AUV_RAM_ENFORCE "" CACHE STRING "Set to --enforce-ram to fail the target tes
 
 find_program(AUV_QEMU_ARM qemu-system-arm)
 find_program(AUV_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
-find_program(CMAKE_OBJDUMP_FOR_STACK NAMES arm-none-eabi-objdump)
-if(AUV_QEMU_ARM AND AUV_PYTHON3 AND AUV_HOST_CC)
+find_program(AUV_ARM_OBJDUMP NAMES arm-none-eabi-objdump)
+if(AUV_QEMU_ARM AND AUV_PYTHON3 AND AUV_HOST_CC AND AUV_ARM_OBJDUMP)
   set(AUV_REPORT ${PROJECT_SOURCE_DIR}/tests/target/step_report.py)
   foreach(variant auv_baremetal auv_baremetal_caps)
     if(variant STREQUAL auv_baremetal)
@@ -88,7 +88,7 @@ if(AUV_QEMU_ARM AND AUV_PYTHON3 AND AUV_HOST_CC)
               --elf $<TARGET_FILE:${variant}.elf>
               --map ${CMAKE_CURRENT_BINARY_DIR}/${variant}.map
               --qemu ${AUV_QEMU_ARM} --plugin ${AUV_PLUGIN}
-              --nm ${CMAKE_NM} --objdump ${CMAKE_OBJDUMP_FOR_STACK}
+              --nm ${CMAKE_NM} --objdump ${AUV_ARM_OBJDUMP}
               --su-dir ${CMAKE_BINARY_DIR}
               --flash-budget 262144 --table-symbol _ZN3auv6replay10kRecordingE
               --out ${CMAKE_CURRENT_BINARY_DIR}/${variant}.steps
