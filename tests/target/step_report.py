@@ -246,6 +246,14 @@ def su_frames(su_dir):
     return sorted(out, reverse=True)
 
 
+def su_name(field):
+    """'dir/file.hpp:31:6:decl' -> 'file.hpp:31 decl' (GCC cuts long template declarations)."""
+    m = re.match(r"^(.*?):([0-9]+):[0-9]+:(.*)$", field)
+    if not m:
+        return field[:80]
+    return f"{os.path.basename(m.group(1))}:{m.group(2)} {m.group(3)[:60]}"
+
+
 def demangle(names):
     try:
         return run(["c++filt"], input="\n".join(names)).splitlines()
@@ -409,7 +417,7 @@ def main():
     if su:
         dyn = [s for s in su if "dynamic" in s[1]]
         print("  largest frames per -fstack-usage: " +
-              "; ".join(f"{s[0]:,} B {s[2].split(':')[-1][:60]}" for s in su[:4]) +
+              "; ".join(f"{s[0]:,} B {su_name(s[2])}" for s in su[:4]) +
               (f"; {len(dyn)} dynamic" if dyn else "; none dynamic"))
 
     if todo:
