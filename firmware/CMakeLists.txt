@@ -21,6 +21,31 @@ if(AUV_REAL_FLOAT)
   target_compile_definitions(auv_core PUBLIC AUV_REAL_FLOAT=1)
 endif()
 
+# The control schemes compiled in (firmware/control/scheme.hpp): "all", or a list of scheme
+# names; backstepping (every scheme's fallback) is always in. PUBLIC: it changes the size of
+# FormationController and VehicleApp.
+set(AUV_SCHEMES "all" CACHE STRING
+  "Schemes compiled into the firmware: all, or a ;-list of hierarchical_dlmpc, conventional_dlmpc, astasmc")
+if(AUV_SCHEMES STREQUAL "all")
+  set(auv_scheme_mask 15)
+else()
+  set(auv_scheme_mask 1)
+  foreach(scheme IN LISTS AUV_SCHEMES)
+    if(scheme STREQUAL "backstepping")
+    elseif(scheme STREQUAL "hierarchical_dlmpc")
+      math(EXPR auv_scheme_mask "${auv_scheme_mask} | 2")
+    elseif(scheme STREQUAL "conventional_dlmpc")
+      math(EXPR auv_scheme_mask "${auv_scheme_mask} | 4")
+    elseif(scheme STREQUAL "astasmc")
+      math(EXPR auv_scheme_mask "${auv_scheme_mask} | 8")
+    else()
+      message(FATAL_ERROR "AUV_SCHEMES: unknown scheme '${scheme}' (expected all, or a list of "
+        "backstepping, hierarchical_dlmpc, conventional_dlmpc, astasmc)")
+    endif()
+  endforeach()
+endif()
+target_compile_definitions(auv_core PUBLIC AUV_SCHEME_MASK=${auv_scheme_mask})
+
 if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
   add_subdirectory(baremetal)
 endif()

@@ -1,5 +1,6 @@
 #include "firmware/app/vehicle_app.hpp"
 
+#include <cmath>
 #include <cstring>
 
 #include "firmware/core/math.hpp"
@@ -27,15 +28,14 @@ constexpr time_us kMaxTimeout = 60000000;  // 60 s: parameter commands beyond ar
 }  // namespace
 
 Status VehicleApp::init(const AppConfig& config) {
+  // Everything is reset in place (no temporaries: the decoder alone is ~40 KB), and a failed
+  // init leaves the app not ready rather than half-configured.
+  ready_ = false;
   config_ = config;
-  Status s = primary_.configure(config.controller);
+  const Status s = primary_.configure(config.controller);
   if (s != Status::kOk) return s;
-  ControllerConfig fb = config.controller;
-  fb.scheme = Scheme::kBackstepping;
-  s = fallback_.configure(fb);
-  if (s != Status::kOk) return s;
-  encoder_ = can::Encoder(config.frame_mode);
-  decoder_ = can::Decoder();
+  encoder_.reset(config.frame_mode);
+  decoder_.reset();
   decoder_.listen_none();
   const auto own = static_cast<std::uint16_t>(1u << config.controller.vehicle_index);
   decoder_.listen(can::MessageKind::kTimeSync, 1);
@@ -50,14 +50,35 @@ Status VehicleApp::init(const AppConfig& config) {
     neighbours = static_cast<std::uint16_t>(neighbours | (1u << ns.index[k]));
   }
   decoder_.listen(can::MessageKind::kTrajectory, neighbours);
+  stamp_lead_ =
+      config.max_stamp_lead > 0 ? config.max_stamp_lead : config.controller.control_period;
+  decoder_.set_max_future(stamp_lead_);
+  decoder_.set_time_source(config.time_master);
   commanded_ = config.autostart ? VehicleMode::kRun : VehicleMode::kIdle;
   mode_ = VehicleMode::kIdle;
+  start_time_ = 0;
   started_ = false;
   have_nav_ = false;
+  last_nav_ = 0;
+  last_nav_rx_ = 0;
+  healthy_since_ = 0;
+  nav_ok_since_ = 0;
   step_requested_ = false;
+  step_time_ = 0;
   end_requested_ = false;
   sync_pending_ = false;
-  for (NeighbourPlans& n : neighbours_) n = NeighbourPlans{};
+  sync_time_ = 0;
+  for (NeighbourPlans& n : neighbours_) {
+    n.have = {false, false};
+    n.delivered_stamp = 0;
+    n.delivered = false;
+    n.heard = false;
+    n.last_heard = 0;
+  }
+  last_.command = ForceCommand{};
+  last_.plan.length = 0;
+  last_.diag = StepDiagnostics{};
+  last_status_ = Status::kNotReady;
   counters_ = AppCounters{};
   decode_perf_ = control_perf_ = publish_perf_ = PerfCounter{};
   outbox_count_ = 0;
@@ -87,7 +108,6 @@ bool VehicleApp::take_step_request(time_us* t) {
 }
 
 void VehicleApp::apply(const can::Decoded& m, time_us now) {
-  (void)now;
   switch (m.type) {
     case can::DecodedType::kTimeSync:
       sync_pending_ = true;
@@ -98,27 +118,10 @@ void VehicleApp::apply(const can::Decoded& m, time_us now) {
         step_time_ = m.sync.time;
       }
       break;
-    case can::DecodedType::kLeaderReference: {
+    case can::DecodedType::kLeaderReference:
       ++counters_.commands_rx;
-      if (std::memcmp(&m.leader.helix, &config_.controller.reference, sizeof(HelixParams)) == 0)
-        break;  // unchanged (it is repeated periodically): do not reset the controllers
-      ControllerConfig c = config_.controller;
-      c.reference = m.leader.helix;
-      ControllerConfig fb = c;
-      fb.scheme = Scheme::kBackstepping;
-      if (validate(c) == Status::kOk && primary_.configure(c) == Status::kOk &&
-          fallback_.configure(fb) == Status::kOk) {
-        config_.controller = c;
-        have_nav_ = false;  // configure() forgot the navigation sample
-      } else {
-        (void)primary_.configure(config_.controller);  // keep the old reference
-        ControllerConfig old_fb = config_.controller;
-        old_fb.scheme = Scheme::kBackstepping;
-        (void)fallback_.configure(old_fb);
-        have_nav_ = false;
-      }
+      apply_leader_reference(m.leader.helix);
       break;
-    }
     case can::DecodedType::kModeCommand: {
       ++counters_.commands_rx;
       if (m.mode.mode == VehicleMode::kFallback) break;  // automatic only
@@ -128,8 +131,10 @@ void VehicleApp::apply(const can::Decoded& m, time_us now) {
         c.scheme = static_cast<Scheme>(m.mode.scheme);
         if (primary_.configure(c) == Status::kOk) {
           config_.controller = c;
-          have_nav_ = false;
+        } else {
+          (void)primary_.configure(config_.controller);  // (e.g. a scheme not in this build)
         }
+        have_nav_ = false;  // configure() forgot the navigation sample
       }
       commanded_ = m.mode.mode;
       break;
@@ -154,10 +159,12 @@ void VehicleApp::apply(const can::Decoded& m, time_us now) {
     }
     case can::DecodedType::kNav:
       if (primary_.on_nav(m.nav) == Status::kOk) {
-        (void)fallback_.on_nav(m.nav);
         have_nav_ = true;
         last_nav_ = m.nav.stamp;
+        last_nav_rx_ = now;
         ++counters_.nav_rx;
+      } else {
+        ++counters_.nav_rejected;
       }
       break;
     case can::DecodedType::kTrajectory: {
@@ -178,6 +185,27 @@ void VehicleApp::apply(const can::Decoded& m, time_us now) {
     case can::DecodedType::kStatus:
       break;
   }
+}
+
+// A new virtual-leader helix: validated before use; a refused one is counted and the last good
+// reference stays in force (the controller is not touched).
+void VehicleApp::apply_leader_reference(const HelixParams& helix) {
+  if (std::memcmp(&helix, &config_.controller.reference, sizeof(HelixParams)) == 0) {
+    return;  // unchanged (it is repeated periodically): do not reset the controller
+  }
+  if (validate(helix) != Status::kOk) {
+    ++counters_.references_rejected;
+    return;
+  }
+  ControllerConfig c = config_.controller;
+  c.reference = helix;
+  if (primary_.configure(c) == Status::kOk) {
+    config_.controller = c;
+  } else {
+    ++counters_.references_rejected;
+    (void)primary_.configure(config_.controller);  // keep the old reference
+  }
+  have_nav_ = false;  // configure() forgot the navigation sample
 }
 
 void VehicleApp::apply_neighbour_plans(time_us t) {
@@ -214,6 +242,25 @@ bool VehicleApp::neighbours_fresh(time_us t) const {
   return true;
 }
 
+// Navigation age by receive time: a stamp cannot make a sample look younger than its receive
+// time (plus the allowed lead) says it is.
+bool VehicleApp::nav_fresh(time_us t) const {
+  if (!have_nav_) return false;
+  const time_us latest = last_nav_rx_ + stamp_lead_;
+  const time_us age_from = last_nav_ < latest ? last_nav_ : latest;
+  return t <= age_from + config_.nav_timeout;
+}
+
+// What may be sent to the thrusters: finite and inside the force box.
+bool VehicleApp::command_ok(const Vec5& tau) const {
+  if (!all_finite(tau)) return false;
+  const Vec5& box = config_.controller.limits.tau_max;
+  for (int k = 0; k < 5; ++k) {
+    if (!(std::fabs(tau[k]) <= box[k])) return false;
+  }
+  return true;
+}
+
 void VehicleApp::push_frames(std::size_t n) {
   if (n == 0) {
     ++counters_.encode_failures;
@@ -232,15 +279,15 @@ void VehicleApp::step(time_us t) {
   }
   apply_neighbour_plans(t);
 
-  const bool nav_fresh = have_nav_ && t <= last_nav_ + config_.nav_timeout;
-  if (!nav_fresh)
+  const bool nav_ok = nav_fresh(t);
+  if (!nav_ok)
     nav_ok_since_ = t + 1;  // "not yet": the earliest recovery is from later on
   else if (nav_ok_since_ > t)
     nav_ok_since_ = t;
 
   ControlOutput primary_out;
   bool primary_ok = false;
-  if (commanded_ == VehicleMode::kRun && nav_fresh) {
+  if (commanded_ == VehicleMode::kRun && nav_ok) {
     last_status_ = primary_.step(t, &primary_out);
     primary_ok = last_status_ == Status::kOk;
   }
@@ -254,7 +301,7 @@ void VehicleApp::step(time_us t) {
   VehicleMode target = VehicleMode::kRun;
   if (commanded_ == VehicleMode::kIdle) {
     target = VehicleMode::kIdle;
-  } else if (commanded_ == VehicleMode::kSafe || !nav_fresh) {
+  } else if (commanded_ == VehicleMode::kSafe || !nav_ok) {
     target = VehicleMode::kSafe;
   } else if (!healthy) {
     target = VehicleMode::kFallback;
@@ -266,25 +313,38 @@ void VehicleApp::step(time_us t) {
       target = VehicleMode::kFallback;
     }
   }
-  if (target == VehicleMode::kSafe && mode_ != VehicleMode::kSafe) {
-    // Entering safe: forget estimates and plans, they are no longer about the present.
-    primary_.reset();
-    fallback_.reset();
-    have_nav_ = false;
-  }
 
   ControlOutput out;
   bool with_plan = false;
   if (target == VehicleMode::kRun) {
     out = primary_out;
     with_plan = true;
+    if (out.diag.mpc_fallback) {
+      // The controller applied its fallback laws for this step (an MPC layer failed).
+      target = VehicleMode::kFallback;
+      ++counters_.fallback_steps;
+      ++counters_.solver_fallbacks;
+    }
   } else if (target == VehicleMode::kFallback) {
-    last_status_ = fallback_.step(t, &out);
+    last_status_ = primary_.step_fallback(t, &out);
     if (last_status_ == Status::kOk) {
       with_plan = true;
       ++counters_.fallback_steps;
     } else {
       target = VehicleMode::kSafe;
+    }
+  }
+  // Every command is checked before it is sent: what the thrusters will deliver is the command
+  // inside the force box, and a non-finite one is replaced by zero force (safe mode).
+  if (with_plan) {
+    out.command.tau = clip(out.command.tau, config_.controller.limits.tau_max);
+    if (!command_ok(out.command.tau)) {
+      ++counters_.nonfinite_commands;
+      with_plan = false;
+      target = VehicleMode::kSafe;
+      last_status_ = Status::kNonFinite;
+      nav_ok_since_ = t + 1;  // leaving safe needs recovery_hold of good steps
+      healthy_since_ = t + 1;
     }
   }
   if (!with_plan) {
@@ -294,11 +354,12 @@ void VehicleApp::step(time_us t) {
     out.command.tau = Vec5::Zero();
     if (target == VehicleMode::kSafe) ++counters_.safe_steps;
   }
-  // What the thrusters will deliver: the command inside the force box.
-  const Vec5 applied = clip(out.command.tau, config_.controller.limits.tau_max);
-  out.command.tau = applied;
-  primary_.on_applied_force(applied);
-  fallback_.on_applied_force(applied);
+  if (target == VehicleMode::kSafe && mode_ != VehicleMode::kSafe) {
+    // Entering safe: forget estimates and plans, they are no longer about the present.
+    primary_.reset();
+    have_nav_ = false;
+  }
+  primary_.on_applied_force(out.command.tau);
   mode_ = target;
   last_ = out;
   ++counters_.steps;

@@ -17,9 +17,19 @@
 //   a neighbour silent for neighbour_timeout  -> kFallback  (bounded backstepping (14)+(21))
 //   the scheme's step fails                   -> kFallback  for this step; if the backstepping
 //                                                 step fails too -> kSafe for this step
+//   an MPC layer fails numerically            -> kFallback  for this step only: the controller
+//                                                 applied its fallback laws, the scheme is
+//                                                 tried again next step (no hold)
+//   a command not finite or outside the box   -> kSafe      zero force sent instead, counted
 //   otherwise                                 -> kRun
 // Leaving kSafe or kFallback for a less degraded mode needs its condition to have held for
 // recovery_hold (hysteresis); entering a more degraded mode is immediate.
+//
+// Inputs are checked before use: stamps may lead the receive time by at most max_stamp_lead
+// (the decoder refuses the rest), navigation counts as fresh by min(stamp, receive time +
+// max_stamp_lead), TimeSyncs (clock and end of run) come only from the configured time master,
+// a leader reference is validated (validate(HelixParams)) and a refused one leaves the last
+// good one in force.
 //
 // Neighbours' trajectories are applied to the controller just before a step, and only those
 // stamped before the step time: a plan broadcast at this same instant (a faster neighbour in
@@ -44,17 +54,28 @@ struct AppConfig {
   time_us neighbour_timeout = 500000;  // 5 control periods
   time_us recovery_hold = 500000;
   bool autostart = true;  // start in run (else idle until a ModeCommand)
+  // How far a received stamp may lead the receive time (0: one control period, what the
+  // lockstep drivers need: their receive clock is the last step's time, the samples and the
+  // TimeSync of the coming step are up to one period ahead of it).
+  time_us max_stamp_lead = 0;
+  // The node whose TimeSyncs set the mission clock and may end the run (kNodeMission: the
+  // mission computer or simulator; node_of_vehicle(v) for a vehicle acting as fleet master).
+  std::uint8_t time_master = kNodeMission;
   // Monotonic microsecond clock for the perf counters (nullptr: stage times read 0).
   std::uint64_t (*perf_clock)() = nullptr;
 };
 
 struct AppCounters {
   std::uint32_t nav_rx = 0;
+  std::uint32_t nav_rejected = 0;  // decoded but refused by the controller (non-finite, singular)
   std::uint32_t traj_rx = 0;
-  std::uint32_t traj_rejected = 0;  // decoded but refused by the controller
-  std::uint32_t commands_rx = 0;
+  std::uint32_t traj_rejected = 0;        // decoded but refused by the controller
+  std::uint32_t commands_rx = 0;          // leader references, mode and parameter commands decoded
+  std::uint32_t references_rejected = 0;  // leader references refused (the last good one stays)
   std::uint32_t steps = 0;
-  std::uint32_t fallback_steps = 0;
+  std::uint32_t fallback_steps = 0;      // steps commanded by the fallback laws (either reason)
+  std::uint32_t solver_fallbacks = 0;    // of those: an MPC layer failed numerically
+  std::uint32_t nonfinite_commands = 0;  // commands not finite / outside the box: zero sent
   std::uint32_t safe_steps = 0;
   std::uint32_t deadline_misses = 0;
   std::uint32_t tx_timeouts = 0;
@@ -88,6 +109,7 @@ class VehicleApp {
 
   VehicleMode mode() const { return mode_; }
   const AppCounters& counters() const { return counters_; }
+  const FormationController& controller() const { return primary_; }
   const can::Decoder& decoder() const { return decoder_; }
   const ControlOutput& last_output() const { return last_; }
   const PerfCounter& decode_perf() const { return decode_perf_; }
@@ -100,14 +122,16 @@ class VehicleApp {
   void apply(const can::Decoded& m, time_us now);
   void apply_neighbour_plans(time_us t);
   bool neighbours_fresh(time_us t) const;
+  bool nav_fresh(time_us t) const;
+  bool command_ok(const Vec5& tau) const;
+  void apply_leader_reference(const HelixParams& helix);
   VehicleMode choose_mode(time_us t);
   void publish(time_us t, bool with_plan);
   void push_frames(std::size_t n);
 
   AppConfig config_{};
   bool ready_ = false;
-  FormationController primary_{};
-  FormationController fallback_{};  // the same configuration with Scheme::kBackstepping
+  FormationController primary_{};  // the configured scheme and, inside it, the fallback laws
   can::Encoder encoder_{};
   can::Decoder decoder_{};
   can::Decoded scratch_{};
@@ -117,7 +141,9 @@ class VehicleApp {
   time_us start_time_ = 0;
   bool started_ = false;
   bool have_nav_ = false;
-  time_us last_nav_ = 0;
+  time_us last_nav_ = 0;       // stamp of the last accepted navigation sample
+  time_us last_nav_rx_ = 0;    // its receive time
+  time_us stamp_lead_ = 0;     // max_stamp_lead in force
   time_us healthy_since_ = 0;  // conditions for kRun continuously true since
   time_us nav_ok_since_ = 0;   // navigation continuously fresh since
   bool step_requested_ = false;

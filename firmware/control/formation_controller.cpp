@@ -11,18 +11,39 @@ namespace auv {
 static_assert(sizeof(FormationController) <= 64 * 1024, "controller exceeds 64 KiB");
 #endif
 
+namespace {
+
+// Whether a scheme's law uses the observer's tau_d_hat (ASTASMC does not: its diagnostics
+// report zero as the estimate used).
+bool uses_disturbance_estimate(Scheme s) {
+  return s != Scheme::kAstasmc;
+}
+
+}  // namespace
+
 Status FormationController::configure(const ControllerConfig& config) {
   const Status s = validate(config);
   if (s != Status::kOk) return s;
+  if (!scheme_compiled(config.scheme)) return Status::kUnsupported;
+  // A reference the laws cannot differentiate (0/0 in the tangent angles) is refused here.
+  if (validate(config.reference) != Status::kOk) return Status::kInvalidArgument;
   // The DLMPCs' memory is sized at compile time for the default horizon.
   if ((config.scheme == Scheme::kHierarchicalDlmpc ||
        config.scheme == Scheme::kConventionalDlmpc) &&
       config.horizon != kDefaultHorizon) {
     return Status::kCapacity;
   }
+  configured_ = false;
   config_ = config;
   model_ = nominal_model(config.nominal);
-  if (observer_.configure(observer_settings(config), model_) != ObserverCheck::kOk) {
+  const ObserverSettings primary = observer_settings(config);
+  ControllerConfig fallback_config = config;
+  fallback_config.scheme = Scheme::kBackstepping;
+  const ObserverSettings fallback = observer_settings(fallback_config);
+  // observer_settings() differs between schemes only in the kind.
+  fallback_shares_observer_ = fallback.kind == primary.kind;
+  if (observer_.configure(primary, model_) != ObserverCheck::kOk ||
+      fallback_observer_.configure(fallback, model_) != ObserverCheck::kOk) {
     return Status::kInvalidArgument;
   }
   switch (config.scheme) {
@@ -30,18 +51,21 @@ Status FormationController::configure(const ControllerConfig& config) {
       scheme_state_.emplace<std::monostate>();
       break;
     case Scheme::kHierarchicalDlmpc:
-      scheme_state_.emplace<Dlmpc>();
+      if constexpr (scheme_compiled(Scheme::kHierarchicalDlmpc)) scheme_state_.emplace<Dlmpc>();
       break;
     case Scheme::kConventionalDlmpc:
-      scheme_state_.emplace<ConvDlmpc>();
+      if constexpr (scheme_compiled(Scheme::kConventionalDlmpc)) {
+        scheme_state_.emplace<ConvDlmpc>();
+      }
       break;
-    case Scheme::kAstasmc: {
-      AstasmcLaw& a = scheme_state_.emplace<AstasmcLaw>();
-      const Status sa = a.configure(config.astasmc, model_, config.limits.tau_max,
-                                    seconds(config.control_period));
-      if (sa != Status::kOk) return sa;
+    case Scheme::kAstasmc:
+      if constexpr (scheme_compiled(Scheme::kAstasmc)) {
+        AstasmcLaw& a = scheme_state_.emplace<AstasmcLaw>();
+        const Status sa = a.configure(config.astasmc, model_, config.limits.tau_max,
+                                      seconds(config.control_period));
+        if (sa != Status::kOk) return sa;
+      }
       break;
-    }
   }
   configured_ = true;
   reset();
@@ -53,10 +77,11 @@ void FormationController::reset() {
   nav_ = NavSolution{};
   applied_tau_ = Vec5::Zero();
   observer_.reset();  // the next navigation sample re-initialises it
+  fallback_observer_.reset();
   for (std::size_t k = 0; k < kMaxNeighbours; ++k) have_neighbour_plan_[k] = false;
-  if (AstasmcLaw* a = std::get_if<AstasmcLaw>(&scheme_state_)) a->reset();
-  if (Dlmpc* d = std::get_if<Dlmpc>(&scheme_state_)) d->reset();
-  if (ConvDlmpc* c = std::get_if<ConvDlmpc>(&scheme_state_)) c->reset();
+  if (AstasmcLaw* a = scheme_if<AstasmcLaw>()) a->reset();
+  if (Dlmpc* d = scheme_if<Dlmpc>()) d->reset();
+  if (ConvDlmpc* c = scheme_if<ConvDlmpc>()) c->reset();
 }
 
 Status FormationController::on_nav(const NavSolution& nav) {
@@ -67,6 +92,7 @@ Status FormationController::on_nav(const NavSolution& nav) {
   have_nav_ = true;
   // Initialises on the first sample, re-initialises itself after a navigation gap.
   observer_.update(nav, applied_tau_);
+  if (!fallback_shares_observer_) fallback_observer_.update(nav, applied_tau_);
   return Status::kOk;
 }
 
@@ -88,20 +114,56 @@ Status FormationController::on_trajectory(const TrajectoryBroadcast& b) {
 Status FormationController::step(time_us t, ControlOutput* out) {
   if (out == nullptr) return Status::kInvalidArgument;
   if (!configured_ || !have_nav_) return Status::kNotReady;
+  out->diag = StepDiagnostics{};
+  Status s = Status::kNotReady;
   switch (config_.scheme) {
     case Scheme::kBackstepping:
-      return step_backstepping(t, out);
+      s = step_backstepping(t, observer_, out);
+      break;
     case Scheme::kHierarchicalDlmpc:
-      return step_hierarchical_dlmpc(t, out);
+      if constexpr (scheme_compiled(Scheme::kHierarchicalDlmpc)) {
+        s = step_hierarchical_dlmpc(t, out);
+      }
+      break;
     case Scheme::kConventionalDlmpc:
-      return step_conventional_dlmpc(t, out);
+      if constexpr (scheme_compiled(Scheme::kConventionalDlmpc)) {
+        s = step_conventional_dlmpc(t, out);
+      }
+      break;
     case Scheme::kAstasmc:
-      return step_astasmc(t, out);
+      if constexpr (scheme_compiled(Scheme::kAstasmc)) s = step_astasmc(t, out);
+      break;
   }
-  return Status::kInvalidArgument;
+  if (s != Status::kOk) return s;
+  const bool fell_back = out->diag.mpc_fallback;
+  fill_common_diagnostics(config_.scheme, fell_back || uses_disturbance_estimate(config_.scheme),
+                          fell_back ? fallback_observer() : observer_, &out->diag);
+  return Status::kOk;
 }
 
-Status FormationController::step_backstepping(time_us t, ControlOutput* out) {
+Status FormationController::step_fallback(time_us t, ControlOutput* out) {
+  if (out == nullptr) return Status::kInvalidArgument;
+  if (!configured_ || !have_nav_) return Status::kNotReady;
+  out->diag = StepDiagnostics{};
+  const DisturbanceObserver& obs = fallback_observer();
+  const Status s = step_backstepping(t, obs, out);
+  if (s != Status::kOk) return s;
+  fill_common_diagnostics(Scheme::kBackstepping, true, obs, &out->diag);
+  return Status::kOk;
+}
+
+void FormationController::fill_common_diagnostics(Scheme scheme, bool uses_estimate,
+                                                  const DisturbanceObserver& obs,
+                                                  StepDiagnostics* d) const {
+  d->scheme = scheme;
+  d->d_hat = obs.d_hat();
+  d->tau_disturbance = uses_estimate ? obs.tau_d_hat() : Vec5::Zero();
+}
+
+// The bounded laws (14) + (21) with the estimate of `obs`. Fills the scheme-specific
+// diagnostics; step() / step_fallback() add the common ones.
+Status FormationController::step_backstepping(time_us t, const DisturbanceObserver& obs,
+                                              ControlOutput* out) {
   const ReferenceSample ref = helix_reference(config_.reference, seconds(t));
   const Vec5 eta_ir = ref.eta + config_.offset;
   const Vec5& eta = nav_.eta;
@@ -112,18 +174,14 @@ Status FormationController::step_backstepping(time_us t, ControlOutput* out) {
 
   const VirtualVelocity vv =
       position_virtual_law(eta, eta_dot, e, ref.eta_dot, ref.eta_ddot, g.kp, config_.limits.nu_max);
-  const Vec5 tau_d_hat = disturbance_estimate();
+  const Vec5 tau_d_hat = obs.tau_d_hat();
   const VirtualForce vf =
       velocity_virtual_law(model_, nu, vv.nu, vv.nu_dot, tau_d_hat, g.kv, config_.limits.tau_max);
   const Vec5 ve = nu - vv.nu;
 
   StepDiagnostics& d = out->diag;
-  d = StepDiagnostics{};
-  d.scheme = Scheme::kBackstepping;
   d.eta_error = e;
   d.nu_desired = vv.nu;
-  d.tau_disturbance = tau_d_hat;
-  d.d_hat = observer_.d_hat();
   d.v_p = lyapunov_position(e, g.lambda1);
   d.v_v = lyapunov_velocity(ve, g.lambda2, d.v_p);
   d.v_p_rate_cmd = lyapunov_position_rate(eta, e, vv.nu, ref.eta_dot, g.lambda1);
@@ -159,15 +217,13 @@ Status FormationController::step_astasmc(time_us t, ControlOutput* out) {
   in.neighbour = nb.data();
   in.neighbour_valid = have_neighbour_plan_.data();
   AstasmcOutput a;
-  AstasmcLaw* law = std::get_if<AstasmcLaw>(&scheme_state_);
+  AstasmcLaw* law = scheme_if<AstasmcLaw>();
   if (law == nullptr) return Status::kNotReady;
   const Status st = law->step(in, &a);
   if (st != Status::kOk) return st;
 
+  // (d_hat is still reported, for Figure 4; ASTASMC does not use it.)
   StepDiagnostics& d = out->diag;
-  d = StepDiagnostics{};
-  d.scheme = Scheme::kAstasmc;
-  d.d_hat = observer_.d_hat();  // reported for Figure 4; ASTASMC does not use it
   d.eta_error = pose_error(nav_.eta, in.eta_ir);
   // The velocity the law asks for one step ahead (ASTASMC has no velocity layer).
   d.nu_desired = nav_.nu + seconds(config_.control_period) * a.nu_dot_cmd;
@@ -189,16 +245,13 @@ Status FormationController::step_astasmc(time_us t, ControlOutput* out) {
 Status FormationController::step_hierarchical_dlmpc(time_us t, ControlOutput* out) {
   const MpcInput in = mpc_input(t);
   Dlmpc::Output r;
-  Dlmpc* dlmpc = std::get_if<Dlmpc>(&scheme_state_);
+  Dlmpc* dlmpc = scheme_if<Dlmpc>();
   if (dlmpc == nullptr) return Status::kNotReady;
   const Status s = dlmpc->step(config_, model_, in, &r);
   if (s != Status::kOk) return mpc_fallback(t, r.position, r.velocity, out);
   StepDiagnostics& d = out->diag;
-  d = StepDiagnostics{};
-  d.scheme = Scheme::kHierarchicalDlmpc;
   d.eta_error = r.eta_error;
   d.nu_desired = r.nu_d;
-  d.tau_disturbance = in.tau_d_hat;
   d.v_p = r.v_p;
   d.v_v = r.v_v;
   d.v_p_rate_cmd = r.v_p_rate_cmd;
@@ -232,12 +285,12 @@ MpcInput FormationController::mpc_input(time_us t) const {
   return in;
 }
 
-// A numerical failure of an MPC layer: the bounded backstepping laws command this step, and the
+// A numerical failure of an MPC layer: the fallback laws command this step, and the
 // diagnostics say which scheme failed and with what solver statistics.
 Status FormationController::mpc_fallback(time_us t, const SolverStats& position,
                                          const SolverStats& velocity, ControlOutput* out) {
-  const Status fb = step_backstepping(t, out);
-  out->diag.scheme = config_.scheme;
+  out->diag = StepDiagnostics{};
+  const Status fb = step_backstepping(t, fallback_observer(), out);
   out->diag.mpc_fallback = true;
   out->diag.mpc_position = position;
   out->diag.mpc_velocity = velocity;
@@ -281,17 +334,13 @@ namespace auv {
 Status FormationController::step_conventional_dlmpc(time_us t, ControlOutput* out) {
   const MpcInput in = mpc_input(t);
   ConvDlmpc::Output r;
-  ConvDlmpc* conv = std::get_if<ConvDlmpc>(&scheme_state_);
+  ConvDlmpc* conv = scheme_if<ConvDlmpc>();
   if (conv == nullptr) return Status::kNotReady;
   const Status s = conv->step(config_, model_, in, &r);
   if (s != Status::kOk) return mpc_fallback(t, SolverStats{}, r.stats, out);
   StepDiagnostics& d = out->diag;
-  d = StepDiagnostics{};
-  d.scheme = Scheme::kConventionalDlmpc;
   d.eta_error = r.eta_error;
   d.nu_desired = conv->solution().x[1].tail<5>();
-  d.tau_disturbance = in.tau_d_hat;
-  d.d_hat = observer_.d_hat();
   d.v_p = lyapunov_position(r.eta_error, config_.gains.lambda1);
   d.v_v = r.v_b;
   // Contraction constraint of [30]: only its tau-dependent parts (docs/baselines.md).

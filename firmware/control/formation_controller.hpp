@@ -3,10 +3,19 @@
 // Reactive and allocation-free: the caller owns this object (static or on its stack), feeds
 // it navigation samples and neighbours' broadcasts as they arrive, and calls step() every
 // control period h. step() only copies in, computes and fills the caller's output.
+//
+// The fallback: the bounded backstepping laws (14) + (21), run on the fallback observer (the
+// observer the backstepping scheme is configured with). step() applies it for the step when
+// an MPC layer fails numerically (diag.mpc_fallback), step_fallback() when the caller wants it
+// (neighbours silent). When the scheme's observer is of the same kind (every scheme but (b)
+// with its LESO) the two are one object; otherwise the fallback observer is updated beside it
+// on every navigation sample. Either way its state lives outside the scheme's workspace and
+// stays valid when the scheme fails.
 #pragma once
 
 #include <array>
 #include <cstdint>
+#include <type_traits>
 #include <variant>
 
 #include "firmware/control/astasmc.hpp"
@@ -66,19 +75,55 @@ class FormationController {
 
   // One control step at time t. Needs at least one navigation sample.
   Status step(time_us t, ControlOutput* out);
+  // One step of the fallback laws (bounded backstepping on the fallback observer), whatever
+  // the configured scheme. Needs at least one navigation sample.
+  Status step_fallback(time_us t, ControlOutput* out);
 
   const ControllerConfig& config() const { return config_; }
   const DisturbanceObserver& observer() const { return observer_; }
+  // The observer the fallback laws use (observer() itself unless the kinds differ).
+  const DisturbanceObserver& fallback_observer() const {
+    return fallback_shares_observer_ ? observer_ : fallback_observer_;
+  }
   // The hierarchical DLMPC's problems and solutions of the last step (tests, benchmarks).
   using Dlmpc = HierarchicalDlmpc<static_cast<int>(kDefaultHorizon)>;
   // nullptr unless the configured scheme is hierarchical_dlmpc.
-  const Dlmpc* dlmpc() const { return std::get_if<Dlmpc>(&scheme_state_); }
+  const Dlmpc* dlmpc() const { return scheme_if<Dlmpc>(); }
   using ConvDlmpc = ConventionalDlmpc<static_cast<int>(kDefaultHorizon)>;
   // nullptr unless the configured scheme is conventional_dlmpc.
-  const ConvDlmpc* conventional_dlmpc() const { return std::get_if<ConvDlmpc>(&scheme_state_); }
+  const ConvDlmpc* conventional_dlmpc() const { return scheme_if<ConvDlmpc>(); }
 
  private:
-  Status step_backstepping(time_us t, ControlOutput* out);
+  // A scheme left out of the build (AUV_SCHEMES) holds an empty placeholder in the variant.
+  template <Scheme S>
+  struct Absent {};
+  template <Scheme S, class T>
+  using Slot = std::conditional_t<scheme_compiled(S), T, Absent<S>>;
+  using SchemeState =
+      std::variant<std::monostate, Slot<Scheme::kHierarchicalDlmpc, Dlmpc>,
+                   Slot<Scheme::kConventionalDlmpc, ConvDlmpc>, Slot<Scheme::kAstasmc, AstasmcLaw>>;
+  template <class T>
+  static constexpr bool kHolds = std::is_same_v<T, Slot<Scheme::kHierarchicalDlmpc, Dlmpc>> ||
+                                 std::is_same_v<T, Slot<Scheme::kConventionalDlmpc, ConvDlmpc>> ||
+                                 std::is_same_v<T, Slot<Scheme::kAstasmc, AstasmcLaw>>;
+  template <class T>
+  T* scheme_if() {
+    if constexpr (kHolds<T>) {
+      return std::get_if<T>(&scheme_state_);
+    } else {
+      return nullptr;
+    }
+  }
+  template <class T>
+  const T* scheme_if() const {
+    if constexpr (kHolds<T>) {
+      return std::get_if<T>(&scheme_state_);
+    } else {
+      return nullptr;
+    }
+  }
+
+  Status step_backstepping(time_us t, const DisturbanceObserver& obs, ControlOutput* out);
   Status step_astasmc(time_us t, ControlOutput* out);
   Status step_hierarchical_dlmpc(time_us t, ControlOutput* out);
   Status step_conventional_dlmpc(time_us t, ControlOutput* out);
@@ -88,6 +133,9 @@ class FormationController {
   // Body-frame lumped disturbance estimate tau_d_hat for the prediction models and laws
   // (zero for observer kind none or before the first navigation sample).
   Vec5 disturbance_estimate() const { return observer_.tau_d_hat(); }
+  // The diagnostics every step reports the same way (scheme, d_hat, tau_d_hat used).
+  void fill_common_diagnostics(Scheme scheme, bool uses_estimate, const DisturbanceObserver& obs,
+                               StepDiagnostics* d) const;
   void publish_plan(time_us t, const std::array<Vec5, kDefaultHorizon + 1>& eta_plan,
                     TrajectoryBroadcast* plan) const;
   void rollout_kinematics(time_us t, const Vec5& nu_d, TrajectoryBroadcast* plan) const;
@@ -99,12 +147,14 @@ class FormationController {
   NavSolution nav_{};
   Vec5 applied_tau_ = Vec5::Zero();
   DisturbanceObserver observer_{};
+  DisturbanceObserver fallback_observer_{};  // updated only if !fallback_shares_observer_
+  bool fallback_shares_observer_ = true;
   std::array<TrajectoryBroadcast, kMaxNeighbours> neighbour_plan_{};
   std::array<bool, kMaxNeighbours> have_neighbour_plan_{};
   // The state of the one scheme this vehicle runs: the solvers' workspaces share the storage,
   // so the controller's static memory is the largest scheme's, not the sum (std::variant holds
   // it in place, no heap; only get_if is used, which has no throwing path).
-  std::variant<std::monostate, Dlmpc, ConvDlmpc, AstasmcLaw> scheme_state_{};
+  SchemeState scheme_state_{};
 };
 
 }  // namespace auv

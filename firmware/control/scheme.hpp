@@ -14,6 +14,18 @@ enum class Scheme : std::uint8_t {
   kAstasmc = 3,            // scheme (c): adaptive super-twisting sliding mode [23]
 };
 
+// The schemes compiled into this build: bit s of AUV_SCHEME_MASK for Scheme value s (CMake
+// option AUV_SCHEMES). Backstepping is always in, it is every scheme's fallback. A scheme left
+// out has no workspace in FormationController and configure() refuses it, so an MCU image can
+// carry only scheme (a) and the fallback.
+#ifndef AUV_SCHEME_MASK
+#define AUV_SCHEME_MASK 0xF
+#endif
+inline constexpr unsigned kCompiledSchemeMask = (AUV_SCHEME_MASK) | 1u;
+constexpr bool scheme_compiled(Scheme s) {
+  return ((kCompiledSchemeMask >> static_cast<unsigned>(s)) & 1u) != 0;
+}
+
 inline constexpr Scheme kAllSchemes[] = {Scheme::kBackstepping, Scheme::kHierarchicalDlmpc,
                                          Scheme::kConventionalDlmpc, Scheme::kAstasmc};
 

@@ -12,6 +12,7 @@ enum class Status : std::uint8_t {
   kCapacity,         // a compile-time maximum would be exceeded
   kSingular,         // a matrix that must be invertible is not (e.g. |theta| = pi/2)
   kNotReady,         // required input (navigation sample, configuration) not yet received
+  kUnsupported,      // not compiled into this build (e.g. a scheme outside AUV_SCHEMES)
 };
 
 constexpr const char* to_string(Status s) {
@@ -28,6 +29,8 @@ constexpr const char* to_string(Status s) {
       return "singular";
     case Status::kNotReady:
       return "not ready";
+    case Status::kUnsupported:
+      return "not in this build";
   }
   return "unknown";
 }

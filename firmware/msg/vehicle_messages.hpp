@@ -53,10 +53,19 @@ struct ControllerStatusMsg {
 struct TimeSync {
   time_us time = 0;
   std::uint32_t sequence = 0;
-  std::uint8_t flags = 0;  // kTimeSyncStep: run the control step at `time` (lockstep)
+  std::uint8_t flags = 0;   // kTimeSyncStep: run the control step at `time` (lockstep)
+  std::uint8_t source = 0;  // sending node, see kNodeMission / node_of_vehicle()
 };
 inline constexpr std::uint8_t kTimeSyncStep = 1;  // run the control step at `time`
 inline constexpr std::uint8_t kTimeSyncEnd = 2;   // the run is over (lockstep drivers exit)
+
+// Node numbers of the TimeSync source: the mission computer (or the simulator) is node 0, a
+// vehicle acting as fleet master is node 1 + its index. A vehicle takes its clock, and the end
+// of the run, only from the one node it is configured with (AppConfig::time_master).
+inline constexpr std::uint8_t kNodeMission = 0;
+constexpr std::uint8_t node_of_vehicle(std::uint8_t vehicle_index) {
+  return static_cast<std::uint8_t>(vehicle_index + 1);
+}
 
 struct LeaderReference {
   HelixParams helix{};

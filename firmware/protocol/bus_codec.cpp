@@ -37,6 +37,11 @@ std::size_t Encoder::encode(std::uint8_t vehicle, const NavSolution& m, CanFrame
   NavVelocity vel;
   vel.stamp = m.stamp;
   vel.nu = m.nu;
+  if (vehicle >= kIdVehicles) return 0;
+  // Both halves carry the same transfer id: the receiver pairs them by stamp and transfer id.
+  auto& tids = transfer_id_;
+  tids[static_cast<std::size_t>(MessageKind::kNavVelocity)][vehicle] =
+      tids[static_cast<std::size_t>(MessageKind::kNavPose)][vehicle];
   // Both halves are checked before either is sent, so a bad sample sends nothing.
   std::array<std::uint8_t, 64> second{};
   const std::size_t n1 = pack(pose, scratch_.data(), scratch_.size());
@@ -67,6 +72,24 @@ Decoder::Decoder() {
   for (std::uint16_t& m : listen_mask_) m = 0xFFFF;
 }
 
+void Decoder::reset() {
+  reassembler_.reset();
+  drops_ = DropCounters{};
+  accepted_ = 0;
+  ignored_ = 0;
+  max_age_us_ = 1000000;
+  max_future_us_ = kNoFutureLimit;
+  time_source_ = kAnySource;
+  for (std::uint16_t& m : listen_mask_) m = 0xFFFF;
+  for (PerVehicle& v : vehicles_) {
+    v.have_pose = false;
+    v.have_nav = v.have_traj = v.have_force = v.have_status = false;
+    v.last_nav = v.last_traj = v.last_force = v.last_status = 0;
+  }
+  last_sync_ = 0;
+  have_sync_ = false;
+}
+
 void Decoder::listen(MessageKind k, std::uint16_t vehicle_mask) {
   listen_mask_[static_cast<std::size_t>(k)] = vehicle_mask;
 }
@@ -76,10 +99,70 @@ void Decoder::listen_none() {
 }
 
 bool Decoder::fresh(std::uint64_t* last, bool* have, time_us stamp, std::uint64_t now_us) {
-  if (*have && stamp <= *last) return false;
-  if (stamp + max_age_us_ < now_us) return false;
+  if (max_future_us_ != kNoFutureLimit && stamp > now_us + max_future_us_) {
+    drops_.add(DropReason::kFuture);
+    return false;
+  }
+  if ((*have && stamp <= *last) || stamp + max_age_us_ < now_us) {
+    drops_.add(DropReason::kStale);
+    return false;
+  }
   *last = stamp;
   *have = true;
+  return true;
+}
+
+bool Decoder::accept_sync(const TimeSync& m, std::uint64_t now_us) {
+  if (time_source_ != kAnySource && m.source != time_source_) {
+    drops_.add(DropReason::kSource);
+    return false;
+  }
+  if (have_sync_) {
+    // The first sync sets the clock (before it `now` means nothing); later ones must neither
+    // go back nor lead the receive time by more than the tolerance.
+    if (m.time < last_sync_) {
+      drops_.add(DropReason::kStale);
+      return false;
+    }
+    if (max_future_us_ != kNoFutureLimit && m.time > now_us + max_future_us_) {
+      drops_.add(DropReason::kFuture);
+      return false;
+    }
+  }
+  last_sync_ = m.time;
+  have_sync_ = true;
+  return true;
+}
+
+bool Decoder::accept_nav_half(MessageKind kind, const std::uint8_t* p, std::size_t n,
+                              std::uint64_t now_us, std::uint8_t vehicle, Decoded* out) {
+  PerVehicle& pv = vehicles_[vehicle];
+  const std::uint8_t tid = reassembler_.transfer_id();
+  if (kind == MessageKind::kNavPose) {
+    NavPose pose;
+    if (!finish_unpack(unpack(p, n, &pose))) return false;
+    reassembler_.commit();
+    if (pv.have_pose) drops_.add(DropReason::kOrphan);  // its velocity half never came
+    pv.pose = pose;
+    pv.pose_transfer_id = tid;
+    pv.have_pose = true;
+    return false;
+  }
+  NavVelocity vel;
+  if (!finish_unpack(unpack(p, n, &vel))) return false;
+  reassembler_.commit();
+  // The velocity half follows its pose: same stamp, same transfer id. Anything else is an
+  // orphan (dropped; a pending pose keeps waiting for its own half).
+  if (!pv.have_pose || pv.pose.stamp != vel.stamp || pv.pose_transfer_id != tid) {
+    drops_.add(DropReason::kOrphan);
+    return false;
+  }
+  pv.have_pose = false;
+  if (!fresh(&pv.last_nav, &pv.have_nav, vel.stamp, now_us)) return false;
+  out->nav.stamp = vel.stamp;
+  out->nav.eta = pv.pose.eta;
+  out->nav.nu = vel.nu;
+  out->type = DecodedType::kNav;
   return true;
 }
 
@@ -130,16 +213,14 @@ bool Decoder::accept(const CanFrame& f, std::uint64_t now_us, Decoded* out) {
   const std::size_t n = reassembler_.payload_size();
   PerVehicle& pv = vehicles_[vehicle];
   out->vehicle = vehicle;
+  // Each case unpacks, commits the transfer id (only a decodable transfer counts as received,
+  // for duplicate detection) and then judges the content.
   bool ok = false;
   switch (kind) {
     case MessageKind::kTimeSync:
       if (!finish_unpack(unpack(p, n, &out->sync))) return false;
-      if (have_sync_ && out->sync.time < last_sync_) {
-        drops_.add(DropReason::kStale);
-        return false;
-      }
-      last_sync_ = out->sync.time;
-      have_sync_ = true;
+      reassembler_.commit();
+      if (!accept_sync(out->sync, now_us)) return false;
       out->type = DecodedType::kTimeSync;
       ok = true;
       break;
@@ -156,58 +237,20 @@ bool Decoder::accept(const CanFrame& f, std::uint64_t now_us, Decoded* out) {
       out->type = DecodedType::kParameterCommand;
       break;
     case MessageKind::kNavPose:
-    case MessageKind::kNavVelocity: {
-      if (kind == MessageKind::kNavPose) {
-        NavPose pose;
-        if (!finish_unpack(unpack(p, n, &pose))) return false;
-        if (pv.have_pose) drops_.add(DropReason::kTruncated);  // its velocity half never came
-        pv.pose = pose;
-        pv.have_pose = true;
-      } else {
-        NavVelocity vel;
-        if (!finish_unpack(unpack(p, n, &vel))) return false;
-        if (pv.have_vel) drops_.add(DropReason::kTruncated);
-        pv.vel = vel;
-        pv.have_vel = true;
-      }
-      if (!(pv.have_pose && pv.have_vel)) return false;
-      if (pv.pose.stamp != pv.vel.stamp) {
-        // Keep the newer half, the older one lost its partner.
-        drops_.add(DropReason::kTruncated);
-        if (pv.pose.stamp < pv.vel.stamp) {
-          pv.have_pose = false;
-        } else {
-          pv.have_vel = false;
-        }
-        return false;
-      }
-      pv.have_pose = pv.have_vel = false;
-      if (!fresh(&pv.last_nav, &pv.have_nav, pv.pose.stamp, now_us)) {
-        drops_.add(DropReason::kStale);
-        return false;
-      }
-      out->nav.stamp = pv.pose.stamp;
-      out->nav.eta = pv.pose.eta;
-      out->nav.nu = pv.vel.nu;
-      out->type = DecodedType::kNav;
-      ok = true;
+    case MessageKind::kNavVelocity:
+      ok = accept_nav_half(kind, p, n, now_us, vehicle, out);
       break;
-    }
     case MessageKind::kForceCommand:
       if (!finish_unpack(unpack(p, n, &out->force))) return false;
-      if (!fresh(&pv.last_force, &pv.have_force, out->force.stamp, now_us)) {
-        drops_.add(DropReason::kStale);
-        return false;
-      }
+      reassembler_.commit();
+      if (!fresh(&pv.last_force, &pv.have_force, out->force.stamp, now_us)) return false;
       out->type = DecodedType::kForce;
       ok = true;
       break;
     case MessageKind::kControllerStatus:
       if (!finish_unpack(unpack(p, n, &out->status))) return false;
-      if (!fresh(&pv.last_status, &pv.have_status, out->status.stamp, now_us)) {
-        drops_.add(DropReason::kStale);
-        return false;
-      }
+      reassembler_.commit();
+      if (!fresh(&pv.last_status, &pv.have_status, out->status.stamp, now_us)) return false;
       out->type = DecodedType::kStatus;
       ok = true;
       break;
@@ -217,15 +260,18 @@ bool Decoder::accept(const CanFrame& f, std::uint64_t now_us, Decoded* out) {
         drops_.add(DropReason::kMalformed);
         return false;
       }
-      if (!fresh(&pv.last_traj, &pv.have_traj, out->trajectory.stamp, now_us)) {
-        drops_.add(DropReason::kStale);
-        return false;
-      }
+      reassembler_.commit();
+      if (!fresh(&pv.last_traj, &pv.have_traj, out->trajectory.stamp, now_us)) return false;
       out->type = DecodedType::kTrajectory;
       ok = true;
       break;
     case MessageKind::kCount:
       break;
+  }
+  // The commands carry no stamp: decodable is received.
+  if (ok && (kind == MessageKind::kLeaderReference || kind == MessageKind::kModeCommand ||
+             kind == MessageKind::kParameterCommand)) {
+    reassembler_.commit();
   }
   if (ok) ++accepted_;
   return ok;

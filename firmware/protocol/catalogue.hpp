@@ -79,6 +79,8 @@ inline constexpr SignalDef kTimeSyncSignals[] = {
     {"time_us", 0, 64, SignalType::kUnsigned, 1, 0, 0, kMaxStampUs, "us"},
     {"sequence", 64, 32, SignalType::kUnsigned, 1, 0, 0, 4294967295.0, ""},
     {"flags", 96, 8, SignalType::kUnsigned, 1, 0, 0, 3, ""},  // bit 0 step now, bit 1 end of run
+    // Sending node: 0 = mission computer / simulator, 1 + v = vehicle v acting as fleet master.
+    {"source", 104, 8, SignalType::kUnsigned, 1, 0, 0, kMaxVehicles, ""},
 };
 
 inline constexpr SignalDef kLeaderReferenceSignals[] = {
@@ -174,9 +176,9 @@ constexpr std::uint8_t count_of(const SignalDef (&)[N]) {
 // --- the catalogue (indexed by MessageKind) -------------------------------------------------
 inline constexpr MessageDef kCatalogue[] = {
     {MessageKind::kTimeSync, "TimeSync", 0x010, false, kTimeSyncSignals, count_of(kTimeSyncSignals),
-     13, nullptr, 0, 0, 0, 0,
+     14, nullptr, 0, 0, 0, 0,
      "Mission clock from the simulator or the fleet master; flags bit 0 = step now (lockstep), bit "
-     "1 = end of run"},
+     "1 = end of run; source 0 = mission computer, 1 + v = vehicle v"},
     {MessageKind::kLeaderReference, "LeaderReference", 0x018, false, kLeaderReferenceSignals,
      count_of(kLeaderReferenceSignals), 48, nullptr, 0, 0, 0, 0,
      "Virtual leader helix (27): radius, angular rate, climb rate, centre, initial depth"},

@@ -72,18 +72,19 @@ UnpackResult unpack_stamped_vec(MessageKind k, const std::uint8_t* buf, std::siz
 }  // namespace
 
 std::size_t pack(const TimeSync& m, std::uint8_t* buf, std::size_t cap) {
-  const double v[3] = {static_cast<double>(m.time), static_cast<double>(m.sequence),
-                       static_cast<double>(m.flags)};
+  const double v[4] = {static_cast<double>(m.time), static_cast<double>(m.sequence),
+                       static_cast<double>(m.flags), static_cast<double>(m.source)};
   return pack_fixed(message_def(MessageKind::kTimeSync), v, buf, cap);
 }
 
 UnpackResult unpack(const std::uint8_t* buf, std::size_t n, TimeSync* out) {
-  double v[3];
+  double v[4];
   const UnpackResult res = unpack_fixed(message_def(MessageKind::kTimeSync), buf, n, v, true);
   if (res != UnpackResult::kOk) return res;
   out->time = us(v[0]);
   out->sequence = static_cast<std::uint32_t>(v[1]);
   out->flags = static_cast<std::uint8_t>(v[2]);
+  out->source = static_cast<std::uint8_t>(v[3]);
   return res;
 }
 

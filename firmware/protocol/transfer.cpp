@@ -69,9 +69,20 @@ void Reassembler::reset() {
   for (Session& s : sessions_) {
     s.used = false;
     s.in_progress = false;
+    s.have_last = false;
+    s.ignoring = false;
   }
+  completed_ = nullptr;
   payload_ = nullptr;
   payload_size_ = 0;
+  abandoned_ = 0;
+}
+
+void Reassembler::commit() {
+  if (completed_ == nullptr) return;
+  completed_->have_last = true;
+  completed_->last_transfer_id = completed_tid_;
+  completed_ = nullptr;
 }
 
 Reassembler::Session* Reassembler::session_for(std::uint16_t id, std::uint64_t now_us) {
@@ -103,6 +114,7 @@ Reassembler::Result Reassembler::accept(const CanFrame& f, std::uint64_t now_us,
     *reason = r;
     return Result::kDropped;
   };
+  completed_ = nullptr;  // a transfer not committed before the next frame stays unrecorded
   if (f.extended || f.id > 0x7FF) return drop(DropReason::kMalformed);
   if (f.len == 0 || f.len > kFdMaxLen) return drop(DropReason::kMalformed);
   if (f.fd ? !valid_fd_length(f.len) : f.len > kClassicMaxLen) return drop(DropReason::kMalformed);
@@ -133,9 +145,9 @@ Reassembler::Result Reassembler::accept(const CanFrame& f, std::uint64_t now_us,
     }
     s->ignoring = false;
     if (end) {  // single-frame transfer
-      s->have_last = true;
-      s->last_transfer_id = tid;
       if (data_len > kMaxTransferBytes) return drop(DropReason::kOverflow);
+      completed_ = s;
+      completed_tid_ = tid;
       std::memcpy(s->buf.data(), f.data.data(), data_len);
       payload_ = s->buf.data();
       payload_size_ = data_len;
@@ -177,8 +189,8 @@ Reassembler::Result Reassembler::accept(const CanFrame& f, std::uint64_t now_us,
   s->in_progress = false;
   if (s->size < 3) return drop(DropReason::kMalformed);
   if (crc16(s->buf.data(), s->size) != 0) return drop(DropReason::kCrc);  // CRC residue is 0
-  s->have_last = true;
-  s->last_transfer_id = tid;
+  completed_ = s;
+  completed_tid_ = tid;
   payload_ = s->buf.data();
   payload_size_ = s->size - 2u;
   return Result::kComplete;

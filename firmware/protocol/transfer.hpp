@@ -42,6 +42,9 @@ enum class DropReason : std::uint8_t {
   kNoSession,      // no free reassembly slot
   kOverflow,       // transfer longer than the largest message
   kUnknownId,      // an 11-bit id that is not in the catalogue
+  kFuture,         // stamped further ahead of the receive time than the decoder's tolerance
+  kSource,         // a TimeSync from a node other than the configured time master
+  kOrphan,         // a navigation half without its partner (pose and velocity must pair)
   kCount
 };
 
@@ -67,6 +70,12 @@ constexpr const char* drop_reason_name(DropReason r) {
       return "overflow";
     case DropReason::kUnknownId:
       return "unknown_id";
+    case DropReason::kFuture:
+      return "future";
+    case DropReason::kSource:
+      return "source";
+    case DropReason::kOrphan:
+      return "orphan";
     case DropReason::kCount:
       break;
   }
@@ -85,7 +94,10 @@ struct DropCounters {
 };
 
 // Reassembles transfers per CAN id. A completed transfer's payload (padding included, CRC
-// removed) is valid until the next call to accept().
+// removed) is valid until the next call to accept(). Its transfer id becomes the one later
+// repeats are compared with only when the caller commit()s it (after the payload decoded), so a
+// short or undecodable frame on a node's id cannot make that node's next real transfer look
+// like a duplicate.
 class Reassembler {
  public:
   static constexpr std::size_t kSessions = 40;
@@ -96,8 +108,13 @@ class Reassembler {
   // now_us: the caller's clock (monotonic). On kDropped, *reason says why.
   Result accept(const CanFrame& f, std::uint64_t now_us, DropReason* reason);
   const std::uint8_t* payload() const { return payload_; }
+  // Transfer id of the transfer accept() completed last.
+  std::uint8_t transfer_id() const { return completed_tid_; }
   std::size_t payload_size() const { return payload_size_; }
   void reset();
+  // Records the transfer just completed by accept() as received (duplicate detection). Without
+  // it the next transfer with the same transfer id is accepted again.
+  void commit();
   // Transfers abandoned (a new start frame arrived before their end) since the last call.
   std::uint32_t take_abandoned() {
     const std::uint32_t n = abandoned_;
@@ -123,6 +140,8 @@ class Reassembler {
   Session* session_for(std::uint16_t id, std::uint64_t now_us);
 
   std::array<Session, kSessions> sessions_{};
+  Session* completed_ = nullptr;  // the session accept() just completed, until commit()
+  std::uint8_t completed_tid_ = 0;
   const std::uint8_t* payload_ = nullptr;
   std::size_t payload_size_ = 0;
   std::uint32_t abandoned_ = 0;

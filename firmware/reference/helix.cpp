@@ -17,6 +17,19 @@ HelixParams helix_params_paper() {
   return p;
 }
 
+Status validate(const HelixParams& p) {
+  if (!std::isfinite(p.radius) || !std::isfinite(p.angular_rate) || !std::isfinite(p.climb_rate) ||
+      !std::isfinite(p.x_centre) || !std::isfinite(p.y_centre) || !std::isfinite(p.z0)) {
+    return Status::kNonFinite;
+  }
+  const real_t speed = p.radius * std::fabs(p.angular_rate);
+  if (!(p.radius > R(0)) || !(speed >= kHelixMinHorizontalSpeed) || !(speed <= kHelixMaxSpeed) ||
+      !(std::fabs(p.climb_rate) <= kHelixMaxSpeed)) {
+    return Status::kInvalidArgument;
+  }
+  return Status::kOk;
+}
+
 ReferenceSample helix_reference(const HelixParams& p, real_t t) {
   const real_t a = p.radius, w = p.angular_rate, c = p.climb_rate;
   const real_t cw = std::cos(w * t), sw = std::sin(w * t);

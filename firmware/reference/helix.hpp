@@ -7,6 +7,7 @@
 #pragma once
 
 #include "firmware/core/config.hpp"
+#include "firmware/core/status.hpp"
 
 namespace auv {
 
@@ -21,6 +22,16 @@ struct HelixParams {
 
 // Section 5.1 / (27).
 HelixParams helix_params_paper();
+
+// Limits of a usable helix: the tangent angles divide by the horizontal speed a |w|, so it
+// must stay well away from 0; the leader must not outrun any vehicle by orders of magnitude.
+inline constexpr real_t kHelixMinHorizontalSpeed = R(0.01);  // m/s
+inline constexpr real_t kHelixMaxSpeed = R(50);              // m/s, horizontal and climb
+
+// kOk if helix_reference() is finite and smooth for p at every time: every value finite,
+// radius > 0, kHelixMinHorizontalSpeed <= a |w| <= kHelixMaxSpeed, |c| <= kHelixMaxSpeed.
+// kNonFinite / kInvalidArgument otherwise.
+Status validate(const HelixParams& p);
 
 struct ReferenceSample {
   Vec5 eta;       // eta_r

@@ -12,9 +12,9 @@
 #include "firmware/protocol/bus_codec.hpp"
 #include "firmware/protocol/crc16.hpp"
 #include "firmware/protocol/signal_codec.hpp"
+#include "sim_host/tools/dbc/dbc_writer.hpp"
 #include "tests/support/no_heap.hpp"
 #include "tests/support/random.hpp"
-#include "sim_host/tools/dbc/dbc_writer.hpp"
 
 using namespace auv;
 using namespace auv::can;
@@ -507,7 +507,8 @@ TEST_CASE("docs/auv_formation.dbc is exactly what the catalogue generates") {
   REQUIRE(in.good());
   std::stringstream ss;
   ss << in.rdbuf();
-  // If this fails: build/host/sim_host/tools/auv_dbc_gen docs/auv_formation.dbc and commit the result.
+  // If this fails: build/host/sim_host/tools/auv_dbc_gen docs/auv_formation.dbc and commit the
+  // result.
   REQUIRE(ss.str() == generate_dbc());
 }
 
@@ -582,4 +583,164 @@ TEST_CASE("docs/protocol.md carries exactly the message tables the catalogue gen
   REQUIRE(e != std::string::npos);
   // If this fails: regenerate the block with build/host/sim_host/tools/auv_dbc_gen --markdown.
   REQUIRE(doc.substr(body, e - body) == generate_markdown_tables());
+}
+
+TEST_CASE("transfer ids are committed only for decodable transfers") {
+  // A one-byte frame (tail only) on vehicle 3's force id with the transfer id of that node's
+  // next real transfer: undecodable, so the real transfer must not become a "duplicate".
+  for (FrameMode mode : {FrameMode::kFd, FrameMode::kClassic}) {
+    Encoder enc(mode);
+    CanFrame f[kMaxFramesPerTransfer];
+    ForceCommand fc;
+    fc.stamp = 5000;
+    fc.tau << 1, 2, 3, 4, 5;
+    const std::size_t n = enc.encode(3, fc, f, kMaxFramesPerTransfer);
+    REQUIRE(n >= 1);
+    const std::uint8_t tid = f[n - 1].data[f[n - 1].len - 1] & kTransferIdMask;
+    Decoder d;
+    Decoded m;
+    CanFrame stub;
+    stub.id = can_id(MessageKind::kForceCommand, 3);
+    stub.fd = mode == FrameMode::kFd;
+    stub.len = 1;
+    stub.data[0] = static_cast<std::uint8_t>(kTailStart | kTailEnd | kTailToggle | tid);
+    REQUIRE_FALSE(d.accept(stub, 0, &m));
+    REQUIRE(d.drops()[DropReason::kTruncated] == 1);
+    REQUIRE(feed(d, frames_of(n, f), 0).size() == 1);
+    REQUIRE(d.drops()[DropReason::kDuplicate] == 0);
+    // The real transfer is committed: its repeat is a duplicate.
+    REQUIRE(feed(d, frames_of(n, f), 0).empty());
+    REQUIRE(d.drops()[DropReason::kDuplicate] == n);
+  }
+}
+
+TEST_CASE("navigation halves pair by stamp and transfer id; orphans are dropped and counted") {
+  Encoder enc;
+  CanFrame f[4];
+  NavSolution genuine;
+  genuine.stamp = 20000;
+  genuine.eta << 1, 2, 3, 0.1, 0.2;
+  genuine.nu << 0.5, 0, 0, 0, 0.01;
+  REQUIRE(enc.encode(2, genuine, f, 4) == 2);
+  const CanFrame pose = f[0], vel = f[1];
+  // An orphan velocity half: same stamp, wild values, another transfer id (the bus has
+  // carried a stray or delayed half of an earlier sample).
+  NavSolution wild = genuine;
+  wild.nu << 40, -40, 40, 10, -10;
+  Encoder other;
+  REQUIRE(other.encode(2, wild, f, 4) == 2);
+  REQUIRE(other.encode(2, wild, f, 4) == 2);  // its transfer id is now genuine's + 1
+  const CanFrame orphan = f[1];
+  REQUIRE((orphan.data[orphan.len - 1] & kTransferIdMask) !=
+          (vel.data[vel.len - 1] & kTransferIdMask));
+
+  SECTION("orphan between the genuine pose and its velocity") {
+    Decoder d;
+    const auto got = feed(d, {pose, orphan, vel}, 0);
+    REQUIRE(got.size() == 1);
+    REQUIRE(got[0].nav.nu == genuine.nu);
+    REQUIRE(got[0].nav.eta == genuine.eta);
+    REQUIRE(d.drops()[DropReason::kOrphan] == 1);
+  }
+  SECTION("orphan before the genuine pose") {
+    Decoder d;
+    const auto got = feed(d, {orphan, pose, vel}, 0);
+    REQUIRE(got.size() == 1);
+    REQUIRE(got[0].nav.nu == genuine.nu);
+    REQUIRE(d.drops()[DropReason::kOrphan] == 1);
+  }
+  SECTION("a pose whose velocity never came is an orphan when the next pose arrives") {
+    Decoder d;
+    NavSolution next = genuine;
+    next.stamp = 40000;
+    REQUIRE(enc.encode(2, next, f, 4) == 2);
+    const auto got = feed(d, {pose, f[0], f[1]}, 0);
+    REQUIRE(got.size() == 1);
+    REQUIRE(got[0].nav.stamp == 40000);
+    REQUIRE(d.drops()[DropReason::kOrphan] == 1);
+  }
+}
+
+TEST_CASE("decoder: stamps further ahead of the receive time than allowed are refused") {
+  Encoder enc;
+  CanFrame f[4];
+  Decoder d;
+  d.set_max_future(100000);
+  Decoded m;
+  NavSolution wild;
+  wild.stamp = 1000000000;  // 1000 s, received at 1 s
+  wild.eta << 1, 2, 3, 0.1, 0.2;
+  wild.nu = Vec5::Zero();
+  REQUIRE(enc.encode(2, wild, f, 4) == 2);
+  REQUIRE(feed(d, frames_of(2, f), 1000000).empty());
+  REQUIRE(d.drops()[DropReason::kFuture] == 1);
+  // Genuine samples are not stale behind it.
+  NavSolution ok = wild;
+  for (time_us s : {1000000ull, 1020000ull, 1100000ull}) {
+    ok.stamp = s;
+    REQUIRE(enc.encode(2, ok, f, 4) == 2);
+    REQUIRE(feed(d, frames_of(2, f), 1000000).size() == 1);  // up to now + 100 ms
+  }
+  REQUIRE(d.drops()[DropReason::kStale] == 0);
+
+  // TimeSync: the first sets the clock; later ones neither go back nor run ahead.
+  TimeSync ts;
+  ts.time = 5000000;
+  REQUIRE(feed(d, frames_of(enc.encode(ts, f, 4), f), 0).size() == 1);
+  ts.time = 5000000 + 3600000000ull;
+  REQUIRE(feed(d, frames_of(enc.encode(ts, f, 4), f), 5000000).empty());
+  REQUIRE(d.drops()[DropReason::kFuture] == 2);
+  ts.time = 5100000;
+  REQUIRE(feed(d, frames_of(enc.encode(ts, f, 4), f), 5000000).size() == 1);
+  ts.time = 5000000;
+  REQUIRE(feed(d, frames_of(enc.encode(ts, f, 4), f), 5100000).empty());
+  REQUIRE(d.drops()[DropReason::kStale] == 1);
+  // Only the configured source.
+  d.set_time_source(kNodeMission);
+  ts.time = 5200000;
+  ts.source = node_of_vehicle(4);
+  REQUIRE(feed(d, frames_of(enc.encode(ts, f, 4), f), 5100000).empty());
+  REQUIRE(d.drops()[DropReason::kSource] == 1);
+  ts.source = kNodeMission;
+  REQUIRE(feed(d, frames_of(enc.encode(ts, f, 4), f), 5100000).size() == 1);
+}
+
+TEST_CASE("a swap of frames k and k+2 passes the toggle check and is caught by the CRC") {
+  // The guarantee docs/protocol.md states: the toggle bit catches adjacent swaps, repeats and
+  // losses; frames two apart carry the same toggle, so only the transfer CRC-16 rejects them.
+  for (FrameMode mode : {FrameMode::kFd, FrameMode::kClassic}) {
+    Encoder enc(mode);
+    CanFrame raw[kMaxFramesPerTransfer];
+    const TrajectoryBroadcast a = make_trajectory(2, 11, 1000, 20.0);
+    const auto fa = frames_of(enc.encode(a, raw, kMaxFramesPerTransfer), raw);
+    REQUIRE(fa.size() >= 4);
+    for (std::size_t k = 1; k + 3 < fa.size(); ++k) {  // continuation frames, not the end
+      Decoder d;
+      std::vector<CanFrame> swapped = fa;
+      std::swap(swapped[k], swapped[k + 2]);
+      REQUIRE(feed(d, swapped, 0).empty());
+      REQUIRE(d.drops()[DropReason::kCrc] == 1);
+      REQUIRE(d.drops().total() == 1);
+    }
+  }
+}
+
+TEST_CASE("Decoder::reset() equals a new decoder") {
+  Encoder enc;
+  CanFrame f[4];
+  Decoder d;
+  d.listen_none();
+  d.set_max_future(1);
+  d.set_time_source(3);
+  ForceCommand fc;
+  fc.stamp = 5000;
+  fc.tau << 1, 2, 3, 4, 5;
+  REQUIRE(enc.encode(3, fc, f, 1) == 1);
+  Decoded m;
+  REQUIRE_FALSE(d.accept(f[0], 0, &m));
+  d.reset();
+  REQUIRE(d.drops().total() == 0);
+  REQUIRE(d.ignored() == 0);
+  REQUIRE(d.accept(f[0], 0, &m));  // listening to everything again
+  REQUIRE(m.force.tau == fc.tau);
 }
