@@ -51,18 +51,15 @@ Status FormationController::configure(const ControllerConfig& config) {
       scheme_state_.emplace<std::monostate>();
       break;
     case Scheme::kHierarchicalDlmpc:
-      if constexpr (scheme_compiled(Scheme::kHierarchicalDlmpc)) scheme_state_.emplace<Dlmpc>();
+      (void)scheme_emplace<Dlmpc>();
       break;
     case Scheme::kConventionalDlmpc:
-      if constexpr (scheme_compiled(Scheme::kConventionalDlmpc)) {
-        scheme_state_.emplace<ConvDlmpc>();
-      }
+      (void)scheme_emplace<ConvDlmpc>();
       break;
     case Scheme::kAstasmc:
-      if constexpr (scheme_compiled(Scheme::kAstasmc)) {
-        AstasmcLaw& a = scheme_state_.emplace<AstasmcLaw>();
-        const Status sa = a.configure(config.astasmc, model_, config.limits.tau_max,
-                                      seconds(config.control_period));
+      if (AstasmcLaw* a = scheme_emplace<AstasmcLaw>()) {
+        const Status sa = a->configure(config.astasmc, model_, config.limits.tau_max,
+                                       seconds(config.control_period));
         if (sa != Status::kOk) return sa;
       }
       break;

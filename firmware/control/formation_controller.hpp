@@ -115,6 +115,14 @@ class FormationController {
     }
   }
   template <class T>
+  T* scheme_emplace() {
+    if constexpr (kHolds<T>) {
+      return &scheme_state_.template emplace<T>();
+    } else {
+      return nullptr;
+    }
+  }
+  template <class T>
   const T* scheme_if() const {
     if constexpr (kHolds<T>) {
       return std::get_if<T>(&scheme_state_);
