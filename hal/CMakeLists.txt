@@ -7,7 +7,7 @@ target_link_libraries(auv_hal INTERFACE auv_core)
 
 # Linux backends (SocketCAN, userspace hub bus, clocks, logging): host / Linux targets only.
 if(AUV_BUILD_HOST)
-  add_library(auv_hal_linux STATIC linux/socketcan_bus.cpp linux/hub_bus.cpp)
+  add_library(auv_hal_linux STATIC linux/socket_io.cpp linux/socketcan_bus.cpp linux/hub_bus.cpp)
   target_link_libraries(auv_hal_linux PUBLIC auv_hal)
   target_compile_options(auv_hal_linux PRIVATE -Wall -Wextra -Werror -Wshadow)
 endif()

@@ -25,11 +25,11 @@
 #include <string>
 
 #include "firmware/app/app_driver.hpp"
+#include "firmware/app/lockstep_driver.hpp"
 #include "firmware/app/vehicle_app.hpp"
-#include "hal/clock.hpp"
-#include "hal/linux/hub_bus.hpp"
+#include "hal/bus_contract.hpp"
+#include "hal/linux/bus_spec.hpp"
 #include "hal/linux/linux_clock.hpp"
-#include "hal/linux/socketcan_bus.hpp"
 #include "sim_host/can_sil/can_sil_runner.hpp"
 #include "sim_host/can_sil/candump_log.hpp"
 #include "sim_host/scenario/scenario.hpp"
@@ -81,20 +81,39 @@ void print_summary(const auv::VehicleApp& app, int vehicle) {
                drops.c_str());
 }
 
+// Writes every frame the firmware sends into the --out-log file (a LockstepDriver tap).
+void log_sent(void* log, const auv::can::CanFrame& f, auv::time_us t) {
+  static_cast<auv::sim::CandumpWriter*>(log)->write(f, t);
+}
+
+// Replay has no bus: what the firmware sends goes only to the --out-log file.
+struct NoBus {
+  auv::hal::SendResult send(const auv::can::CanFrame&, std::uint64_t) {
+    return auv::hal::SendResult::kSent;
+  }
+  auv::hal::RecvResult receive(auv::can::CanFrame*, std::uint64_t) {
+    return auv::hal::RecvResult::kTimeout;
+  }
+  bool set_filters(const auv::hal::CanFilter*, std::size_t) { return true; }
+  auv::hal::BusStats stats() const { return {}; }
+};
+
 // The vehicle loop over one HAL backend (a template: the backend is fixed per instantiation).
 template <class Bus>
 int run(Bus& bus, auv::VehicleApp& app, const Options& o, auv::sim::CandumpWriter* out_log) {
+  static_assert(auv::hal::is_can_bus_v<Bus>, "auv_fw runs on a HAL CAN bus");
   using auv::time_us;
   const auto v = static_cast<std::uint8_t>(o.vehicle - 1);
-  auv::hal::LockstepClock lockstep_clock;
   auto flush = [&](time_us t) {
     if (out_log != nullptr) {
-      for (std::size_t k = 0; k < app.outbox_size(); ++k) out_log->write(app.outbox()[k], t);
+      for (std::size_t k = 0; k < app.outbox_size(); ++k) log_sent(out_log, app.outbox()[k], t);
     }
     auv::flush_outbox(app, bus, mono_now() + 50000);
   };
 
   if (o.lockstep) {
+    auv::LockstepDriver<Bus> driver(app, bus);
+    if (out_log != nullptr) driver.set_tap(&log_sent, out_log);
     // Announce ourselves (a status frame) until the simulator talks to us.
     auv::can::Encoder hello_enc(o.classic ? auv::can::FrameMode::kClassic
                                           : auv::can::FrameMode::kFd);
@@ -130,13 +149,7 @@ int run(Bus& bus, auv::VehicleApp& app, const Options& o, auv::sim::CandumpWrite
           f.id == auv::can::can_id(auv::can::MessageKind::kLeaderReference, 0)) {
         sim_heard = true;
       }
-      app.on_frame(f, lockstep_clock.now_us());
-      time_us t = 0;
-      if (app.take_step_request(&t)) {
-        lockstep_clock.advance_to(t);
-        app.step(t);
-        flush(t);
-      }
+      driver.on_frame(f, mono_now() + 50000);
     }
   } else {
     // Free-running: absolute-time periodic loop.
@@ -247,17 +260,10 @@ int main(int argc, char** argv) {
       std::cerr << "error: " << e.what() << "\n";
       return 2;
     }
-    auv::hal::LockstepClock clock;
-    for (const auv::sim::LogRecord& r : records) {
-      app->on_frame(r.frame, clock.now_us());
-      auv::time_us t = 0;
-      if (app->take_step_request(&t)) {
-        clock.advance_to(t);
-        app->step(t);
-        for (std::size_t k = 0; k < app->outbox_size(); ++k) out_log.write(app->outbox()[k], t);
-        app->clear_outbox();
-      }
-    }
+    NoBus none;
+    auv::LockstepDriver<NoBus> driver(*app, none);
+    driver.set_tap(&log_sent, &out_log);
+    for (const auv::sim::LogRecord& r : records) driver.on_frame(r.frame, 0);
     if (!o.quiet) print_summary(*app, o.vehicle);
     return 0;
   }
@@ -278,25 +284,18 @@ int main(int argc, char** argv) {
   signal(SIGTERM, on_signal);
   signal(SIGPIPE, SIG_IGN);
 
-  const std::size_t colon = o.bus.find(':');
-  const std::string kind = colon == std::string::npos ? "socketcan" : o.bus.substr(0, colon);
-  const std::string name = colon == std::string::npos ? o.bus : o.bus.substr(colon + 1);
-  if (kind == "socketcan") {
-    auv::hal::SocketCanBus bus;
-    if (!bus.open(name, true)) {
-      std::cerr << "error: " << bus.error() << "\n";
-      return 3;
-    }
-    return run(bus, *app, o, out_log.is_open() ? &out_log : nullptr);
+  auv::hal::BusSpec spec;
+  std::string bus_error;
+  if (!auv::hal::parse_bus_spec(o.bus, &spec, &bus_error)) {
+    std::cerr << "error: --bus: " << bus_error << "\n";
+    return 2;
   }
-  if (kind == "hub") {
-    auv::hal::HubBus bus;
-    if (!bus.open(name, mono_now() + 5000000)) {
-      std::cerr << "error: " << bus.error() << "\n";
-      return 3;
-    }
-    return run(bus, *app, o, out_log.is_open() ? &out_log : nullptr);
+  int rc = 0;
+  if (!auv::hal::open_bus(spec, true, 5000000, &bus_error, [&](auto& bus) {
+        rc = run(bus, *app, o, out_log.is_open() ? &out_log : nullptr);
+      })) {
+    std::cerr << "error: " << bus_error << "\n";
+    return 3;
   }
-  std::cerr << "error: unknown bus '" << o.bus << "' (expected socketcan:IFACE or hub:NAME)\n";
-  return 2;
+  return rc;
 }

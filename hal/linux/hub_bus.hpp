@@ -13,6 +13,8 @@
 
 #include "hal/can_bus.hpp"
 
+struct sockaddr_un;
+
 namespace auv::hal {
 
 struct WireFrame {
@@ -26,6 +28,8 @@ struct WireFrame {
 inline constexpr std::uint32_t kWireMagic = 0x43565541;  // "AUVC"
 
 std::string hub_address(const std::string& name);  // the abstract socket name (leading NUL)
+// Fills the socket address of bus `name` (for the hub and its clients); returns its length.
+std::uint32_t hub_socket_address(const std::string& name, sockaddr_un* out);
 WireFrame to_wire(const can::CanFrame& f);
 // False for a packet that is not a well-formed WireFrame (wrong size, magic, length).
 bool from_wire(const void* packet, std::size_t size, can::CanFrame* f);
@@ -56,9 +60,5 @@ class HubBus {
   BusStats stats_{};
   std::string error_;
 };
-
-// The hub itself (runs until *stop becomes true or, with exit_when_empty, until every client
-// that connected has gone). Returns 0, or 1 with a message on stderr if it cannot listen.
-int run_hub(const std::string& name, const volatile bool* stop, bool exit_when_empty);
 
 }  // namespace auv::hal

@@ -4,28 +4,17 @@
 #include <linux/can.h>
 #include <linux/can/raw.h>
 #include <net/if.h>
-#include <poll.h>
 #include <string.h>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
-#include <sys/time.h>
 #include <unistd.h>
 
 #include <cstring>
 #include <vector>
 
-#include "hal/linux/linux_clock.hpp"
+#include "hal/linux/socket_io.hpp"
 
 namespace auv::hal {
-namespace {
-
-int remaining_ms(std::uint64_t deadline_us) {
-  const std::uint64_t now = MonotonicClock{}.now_us();
-  if (deadline_us <= now) return 0;
-  return static_cast<int>((deadline_us - now + 999) / 1000);
-}
-
-}  // namespace
 
 SocketCanBus::~SocketCanBus() {
   close();
@@ -91,81 +80,37 @@ SendResult SocketCanBus::send(const can::CanFrame& f, std::uint64_t deadline_us)
   if (f.fd && f.brs) out.flags = CANFD_BRS;
   std::memcpy(out.data, f.data.data(), f.len);
   const std::size_t size = f.fd ? CANFD_MTU : CAN_MTU;
-  for (;;) {
-    const ssize_t n = ::send(fd_, &out, size, MSG_DONTWAIT);
-    if (n == static_cast<ssize_t>(size)) {
-      ++stats_.tx;
-      return SendResult::kSent;
-    }
-    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == ENOBUFS)) {
-      // TX queue full: wait for room until the deadline.
-      const int ms = remaining_ms(deadline_us);
-      if (ms == 0) {
-        ++stats_.tx_timeout;
-        return SendResult::kTimeout;
-      }
-      pollfd p{fd_, POLLOUT, 0};
-      ::poll(&p, 1, ms < 1 ? 1 : ms);
-      continue;
-    }
-    if (n < 0 && errno == EINTR) continue;
-    ++stats_.tx_error;
-    return SendResult::kError;
-  }
+  const SendResult r = send_packet(fd_, &out, size, deadline_us);
+  count_send(r, &stats_);
+  return r;
 }
 
 RecvResult SocketCanBus::receive(can::CanFrame* f, std::uint64_t deadline_us) {
   if (fd_ < 0) return RecvResult::kError;
   for (;;) {
     canfd_frame in{};
-    iovec iov{&in, sizeof in};
-    alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timeval)) + CMSG_SPACE(sizeof(std::uint32_t))];
-    msghdr msg{};
-    msg.msg_iov = &iov;
-    msg.msg_iovlen = 1;
-    msg.msg_control = control;
-    msg.msg_controllen = sizeof control;
-    const ssize_t n = ::recvmsg(fd_, &msg, MSG_DONTWAIT);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      if (errno != EAGAIN && errno != EWOULDBLOCK) {
-        ++stats_.rx_error;
-        return RecvResult::kError;
-      }
-      const int ms = remaining_ms(deadline_us);
-      if (ms == 0) return RecvResult::kTimeout;
-      pollfd p{fd_, POLLIN, 0};
-      ::poll(&p, 1, ms);
-      continue;
+    ReceivedPacket got;
+    const RecvResult r = receive_packet(fd_, &in, sizeof in, deadline_us, &got);
+    if (r == RecvResult::kError) ++stats_.rx_error;
+    if (r != RecvResult::kFrame) return r;
+    if (got.has_drop_count) {
+      stats_.rx_overflow += got.drop_count - last_ovfl_;  // the kernel's counter is cumulative
+      last_ovfl_ = got.drop_count;
     }
     // The frame kind comes from the read size: CAN_MTU classic, CANFD_MTU FD.
-    if (n != static_cast<ssize_t>(CAN_MTU) && n != static_cast<ssize_t>(CANFD_MTU)) {
+    if (got.size != CAN_MTU && got.size != CANFD_MTU) {
       ++stats_.rx_error;
       continue;
     }
     *f = can::CanFrame{};
-    f->fd = n == static_cast<ssize_t>(CANFD_MTU);
+    f->fd = got.size == CANFD_MTU;
     f->extended = (in.can_id & CAN_EFF_FLAG) != 0;
     f->id = in.can_id & (f->extended ? CAN_EFF_MASK : CAN_SFF_MASK);
     if ((in.can_id & (CAN_RTR_FLAG | CAN_ERR_FLAG)) != 0) f->extended = true;  // not ours
     f->len = in.len > (f->fd ? 64 : 8) ? static_cast<std::uint8_t>(f->fd ? 64 : 8) : in.len;
     f->brs = f->fd && (in.flags & CANFD_BRS) != 0;
     std::memcpy(f->data.data(), in.data, f->len);
-    f->stamp_us = realtime_us();
-    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
-      if (c->cmsg_level != SOL_SOCKET) continue;
-      if (c->cmsg_type == SO_TIMESTAMP) {
-        timeval tv{};
-        std::memcpy(&tv, CMSG_DATA(c), sizeof tv);
-        f->stamp_us = static_cast<std::uint64_t>(tv.tv_sec) * 1000000ull +
-                      static_cast<std::uint64_t>(tv.tv_usec);
-      } else if (c->cmsg_type == SO_RXQ_OVFL) {
-        std::uint32_t drops = 0;
-        std::memcpy(&drops, CMSG_DATA(c), sizeof drops);
-        stats_.rx_overflow += drops - last_ovfl_;  // the kernel's counter is cumulative
-        last_ovfl_ = drops;
-      }
-    }
+    f->stamp_us = got.stamp_us;
     ++stats_.rx;
     return RecvResult::kFrame;
   }

@@ -20,11 +20,12 @@
 #include <iostream>
 #include <thread>
 
-#include "hal/linux/hub_bus.hpp"
+#include "hal/linux/bus_spec.hpp"
 #include "sim_host/can_sil/can_sil_runner.hpp"
 #include "sim_host/metrics/metrics.hpp"
 #include "sim_host/runner/sil_runner.hpp"
 #include "sim_host/scenario/scenario.hpp"
+#include "sim_host/tools/can_hub/hub_server.hpp"
 
 extern char** environ;
 
@@ -95,10 +96,14 @@ int main(int argc, char** argv) {
   opt.log_path = log_path;
   opt.step_timeout_s = step_timeout;
   opt.progress = !quiet && isatty(STDERR_FILENO);
-  const std::size_t colon = bus_spec.find(':');
-  const std::string kind = colon == std::string::npos ? bus_spec : bus_spec.substr(0, colon);
-  const std::string name = colon == std::string::npos ? "" : bus_spec.substr(colon + 1);
-  if (kind == "socketcan") opt.log_iface = name;
+  const bool inprocess = bus_spec == "inprocess";
+  auv::hal::BusSpec bus;
+  std::string bus_error;
+  if (!inprocess && !auv::hal::parse_bus_spec(bus_spec, &bus, &bus_error)) {
+    std::cerr << "error: --bus: " << bus_error << " or inprocess\n";
+    return 2;
+  }
+  if (!inprocess && bus.kind == auv::hal::BusKind::kSocketCan) opt.log_iface = bus.name;
   for (const std::string& spec : inject) {
     const std::size_t at = spec.find('@');
     auv::sim::LogRecord r;
@@ -118,35 +123,42 @@ int main(int argc, char** argv) {
   auv::sim::CanSilResult result;
   int rc = 0;
   try {
-    if (kind == "inprocess") {
+    if (inprocess) {
       result = auv::sim::run_can_sil_inprocess(s, opt);
     } else {
       if (start_hub) {
-        if (kind != "hub") throw std::runtime_error("--start-hub needs --bus hub:NAME");
-        hub = std::thread([&] { auv::hal::run_hub(name, &hub_stop, false); });
-      }
-      std::unique_ptr<auv::sim::HostBus> bus = auv::sim::open_host_bus(bus_spec, true);
-      if (!spawn.empty()) {
-        for (std::size_t i = 0; i < s.vehicles.size(); ++i) {
-          std::vector<std::string> args = {spawn,       "--scenario",          scenario_path,
-                                           "--vehicle", std::to_string(i + 1), "--bus",
-                                           bus_spec,    "--lockstep"};
-          if (classic) args.push_back("--classic");
-          if (duration > 0) args.insert(args.end(), {"--duration", std::to_string(duration)});
-          if (!scheme.empty()) args.insert(args.end(), {"--scheme", scheme});
-          if (seed >= 0) args.insert(args.end(), {"--seed", std::to_string(seed)});
-          if (quiet) args.push_back("--quiet");
-          std::vector<char*> argv_c;
-          for (std::string& a : args) argv_c.push_back(a.data());
-          argv_c.push_back(nullptr);
-          pid_t pid = 0;
-          if (posix_spawn(&pid, spawn.c_str(), nullptr, nullptr, argv_c.data(), environ) != 0) {
-            throw std::runtime_error("cannot start " + spawn);
-          }
-          children.push_back(pid);
+        if (bus.kind != auv::hal::BusKind::kHub) {
+          throw std::runtime_error("--start-hub needs --bus hub:NAME");
         }
+        hub = std::thread([&] { auv::tools::run_hub(bus.name, &hub_stop, false); });
       }
-      result = auv::sim::run_can_sil(s, *bus, opt);
+      auto run_on = [&](auto& opened) {
+        // The firmware processes start once the simulator is on the bus.
+        if (!spawn.empty()) {
+          for (std::size_t i = 0; i < s.vehicles.size(); ++i) {
+            std::vector<std::string> args = {spawn,       "--scenario",          scenario_path,
+                                             "--vehicle", std::to_string(i + 1), "--bus",
+                                             bus_spec,    "--lockstep"};
+            if (classic) args.push_back("--classic");
+            if (duration > 0) args.insert(args.end(), {"--duration", std::to_string(duration)});
+            if (!scheme.empty()) args.insert(args.end(), {"--scheme", scheme});
+            if (seed >= 0) args.insert(args.end(), {"--seed", std::to_string(seed)});
+            if (quiet) args.push_back("--quiet");
+            std::vector<char*> argv_c;
+            for (std::string& a : args) argv_c.push_back(a.data());
+            argv_c.push_back(nullptr);
+            pid_t pid = 0;
+            if (posix_spawn(&pid, spawn.c_str(), nullptr, nullptr, argv_c.data(), environ) != 0) {
+              throw std::runtime_error("cannot start " + spawn);
+            }
+            children.push_back(pid);
+          }
+        }
+        result = auv::sim::run_can_sil(s, opened, opt);
+      };
+      if (!auv::hal::open_bus(bus, true, 5000000, &bus_error, run_on)) {
+        throw std::runtime_error(bus_error);
+      }
     }
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << "\n";

@@ -1,271 +1,289 @@
 #include "sim_host/can_sil/can_sil_runner.hpp"
 
-#include <chrono>
-#include <cmath>
-#include <cstdio>
 #include <map>
 #include <memory>
 #include <stdexcept>
 
-#include "firmware/core/math.hpp"
+#include "firmware/app/lockstep_driver.hpp"
 #include "firmware/protocol/bus_codec.hpp"
-#include "firmware/reference/helix.hpp"
-#include "hal/clock.hpp"
+#include "hal/bus_contract.hpp"
 #include "hal/linux/linux_clock.hpp"
 #include "hal/mem/mem_bus.hpp"
-#include "sim_host/runner/rng.hpp"
+#include "sim_host/runner/fleet_loop.hpp"
 
 namespace auv::sim {
 namespace {
-
-Vec5 to_real(const Vec5d& v) {
-  return v.cast<real_t>();
-}
-Vec5d to_double(const Vec5& v) {
-  return v.cast<double>();
-}
-std::uint64_t ticks(double period, double step) {
-  return static_cast<std::uint64_t>(std::llround(period / step));
-}
-
-using SendFn = std::function<void(const can::CanFrame&, time_us)>;
-using RecvFn = std::function<bool(can::CanFrame*, std::uint64_t deadline_us)>;  // false: none
-using PumpFn = std::function<void(time_us)>;
-
-struct Io {
-  SendFn send;
-  RecvFn receive;
-  PumpFn pump;  // in-process: let the firmware run; multi-process: nothing
-  bool external = false;
-};
 
 std::uint64_t mono_us() {
   return hal::MonotonicClock{}.now_us();
 }
 
-CanSilResult run_loop(const Scenario& s, const CanSilOptions& opt, Io& io) {
-  const std::size_t n = s.vehicles.size();
-  const Model5d nominal = make_model<double>(s.mass, s.linear_damping, s.quadratic_damping, 0.0);
-  std::vector<Plant> plants;
-  std::vector<Rng> nav_rng;
-  for (std::size_t i = 0; i < n; ++i) {
-    PlantState x0;
-    x0.eta = s.vehicles[i].eta0;
-    x0.nu = s.vehicles[i].nu0;
-    plants.emplace_back(plant_spec(s, i), x0);
-    nav_rng.emplace_back(sub_seed(s.seed, 2, i));
-  }
-  const std::uint64_t nav_every = ticks(s.nav_period, s.plant_step);
-  const std::uint64_t ctrl_every = ticks(s.control_period, s.plant_step);
-  const std::uint64_t total = ticks(s.duration, s.plant_step);
+// Firmware that runs elsewhere (other processes, another computer): nothing to run here; the
+// simulator waits for its frames on the wall clock.
+struct ExternalFirmware {
+  static constexpr bool kInProcess = false;
+  void set_time(time_us) {}
+  void run(time_us) {}
+};
 
-  HelixParams ref;
-  ref.radius = static_cast<real_t>(s.helix_radius);
-  ref.angular_rate = static_cast<real_t>(s.helix_rate);
-  ref.climb_rate = static_cast<real_t>(s.helix_climb);
-  ref.x_centre = static_cast<real_t>(s.helix_x);
-  ref.y_centre = static_cast<real_t>(s.helix_y);
-  ref.z0 = static_cast<real_t>(s.helix_z0);
+// Every vehicle's firmware in this process, one port each on an in-memory bus, each under the
+// lockstep driver. run() lets every vehicle handle what the bus holds for it.
+class InProcessFirmware {
+ public:
+  using Bus = hal::MemBus<kMaxVehicles + 1, 4096>;
+  static constexpr bool kInProcess = true;
 
-  CanSilResult res;
-  RunLog& log = res.log;
-  log.nu_max = s.nu_max;
-  log.tau_max = s.tau_max;
-  log.z_min = s.z_min;
-  log.z_max = s.z_max;
-  log.theta_max = s.theta_max;
-
-  CandumpWriter writer;
-  if (!opt.log_path.empty() && !writer.open(opt.log_path, opt.log_iface)) {
-    throw std::runtime_error("cannot write " + opt.log_path);
-  }
-  can::Encoder enc(opt.frame_mode);
-  auto decoder = std::make_unique<can::Decoder>();
-  std::vector<can::CanFrame> frames(can::kMaxFramesPerTransfer);
-  time_us now_us = 0;
-  auto send_all = [&](std::size_t count) {
-    for (std::size_t k = 0; k < count; ++k) {
-      io.send(frames[k], now_us);
-      writer.write(frames[k], now_us);
-      ++res.frames_sent;
-    }
-  };
-
-  std::vector<Vec5d> tau_hold(n, Vec5d::Zero());
-  std::vector<bool> got_force(n, false);
-  std::map<time_us, std::size_t> step_of_stamp;
-  can::Decoded msg;
-
-  auto handle = [&](const can::CanFrame& f) {
-    writer.write(f, now_us);
-    ++res.frames_received;
-    if (!decoder->accept(f, now_us, &msg)) return;
-    if (msg.vehicle >= n) return;
-    if (msg.type == can::DecodedType::kForce && msg.force.stamp == now_us) {
-      tau_hold[msg.vehicle] = to_double(msg.force.tau);
-      got_force[msg.vehicle] = true;
-    } else if (msg.type == can::DecodedType::kStatus) {
-      const auto it = step_of_stamp.find(msg.status.stamp);
-      if (it != step_of_stamp.end()) res.status[it->second][msg.vehicle] = msg.status;
-    }
-  };
-
-  // Multi-process start-up: every firmware announces itself with a status frame; then the
-  // leader reference goes out (which also ends the announcements) and the run starts clean.
-  if (io.external && opt.wait_for_hello) {
-    std::vector<bool> hello(n, false);
-    std::size_t seen = 0;
-    const std::uint64_t give_up = mono_us() + static_cast<std::uint64_t>(opt.hello_timeout_s * 1e6);
-    can::Decoder hello_decoder;
-    while (seen < n) {
-      can::CanFrame f;
-      if (mono_us() > give_up) {
-        std::string who;
-        for (std::size_t i = 0; i < n; ++i)
-          if (!hello[i]) who += " " + std::to_string(i + 1);
-        throw std::runtime_error("no firmware announced itself for vehicle(s)" + who);
+  InProcessFirmware(const Scenario& s, can::FrameMode mode, const InProcessHooks& hooks)
+      : bus_(std::make_unique<Bus>()),
+        apps_(std::make_unique<std::vector<VehicleApp>>(s.vehicles.size())) {
+    const std::size_t n = s.vehicles.size();
+    ports_.reserve(n);
+    drivers_.reserve(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const Status st = (*apps_)[i].init(app_config(s, i, mode));
+      if (st != Status::kOk) {
+        throw std::runtime_error("vehicle " + std::to_string(i + 1) +
+                                 ": firmware rejected its configuration: " + to_string(st));
       }
-      if (!io.receive(&f, mono_us() + 50000)) continue;
-      if (hello_decoder.accept(f, 0, &msg) && msg.type == can::DecodedType::kStatus &&
-          msg.vehicle < n && !hello[msg.vehicle]) {
-        hello[msg.vehicle] = true;
+      ports_.push_back(VehiclePort{&bus_->port(i), &hooks, i, &now_});
+      drivers_.emplace_back((*apps_)[i], ports_.back());
+    }
+  }
+
+  Bus::Port& simulator_port() { return bus_->port(ports_.size()); }
+  void set_time(time_us t) { bus_->set_time(t); }
+  void run(time_us t) {
+    bus_->set_time(t);
+    now_ = t;
+    for (std::size_t i = 0; i < ports_.size(); ++i) {
+      can::CanFrame f;
+      while (ports_[i].receive(&f, 0) == hal::RecvResult::kFrame) drivers_[i].on_frame(f, 0);
+    }
+  }
+  const std::vector<VehicleApp>& apps() const { return *apps_; }
+
+ private:
+  // A vehicle's port, with the test hook that may lose a frame the vehicle sends.
+  struct VehiclePort {
+    Bus::Port* port;
+    const InProcessHooks* hooks;
+    std::size_t vehicle;
+    const time_us* now;
+    hal::SendResult send(const can::CanFrame& f, std::uint64_t deadline_us) {
+      if (hooks->drop_frame && hooks->drop_frame(vehicle, f, static_cast<double>(*now) * 1e-6)) {
+        return hal::SendResult::kSent;  // lost on the wire
+      }
+      return port->send(f, deadline_us);
+    }
+    hal::RecvResult receive(can::CanFrame* f, std::uint64_t deadline_us) {
+      return port->receive(f, deadline_us);
+    }
+    bool set_filters(const hal::CanFilter* filters, std::size_t n) {
+      return port->set_filters(filters, n);
+    }
+    hal::BusStats stats() const { return port->stats(); }
+  };
+
+  std::unique_ptr<Bus> bus_;
+  std::unique_ptr<std::vector<VehicleApp>> apps_;
+  std::vector<VehiclePort> ports_;
+  std::vector<LockstepDriver<VehiclePort>> drivers_;
+  time_us now_ = 0;
+};
+
+// The fleet loop's transport over a CAN bus: navigation and TimeSync frames out, force
+// commands and status frames in.
+template <class Bus, class Firmware>
+class CanTransport final : public Transport {
+  static_assert(hal::is_can_bus_v<Bus>, "CanTransport needs a HAL CAN bus (hal/bus_contract.hpp)");
+  static constexpr bool kExternal = !Firmware::kInProcess;
+
+ public:
+  CanTransport(std::size_t n, Bus& bus, Firmware& fw, const CanSilOptions& opt, CanSilResult* res)
+      : n_(n),
+        bus_(bus),
+        fw_(fw),
+        opt_(opt),
+        res_(*res),
+        enc_(opt.frame_mode),
+        decoder_(std::make_unique<can::Decoder>()),
+        frames_(can::kMaxFramesPerTransfer),
+        tau_hold_(n, Vec5d::Zero()),
+        got_force_(n, false) {
+    if (!opt.log_path.empty() && !writer_.open(opt.log_path, opt.log_iface)) {
+      throw std::runtime_error("cannot write " + opt.log_path);
+    }
+  }
+
+  void start(const HelixParams& reference) override {
+    // Multi-process start-up: every firmware announces itself with a status frame; then the
+    // leader reference goes out (which also ends the announcements) and the run starts clean.
+    if (kExternal && opt_.wait_for_hello) wait_for_hello();
+    LeaderReference lr;
+    lr.helix = reference;
+    send_all(enc_.encode(lr, frames_.data(), frames_.size()));
+    if (kExternal) {  // let announcements in flight arrive and be discarded
+      const std::uint64_t until = mono_us() + 200000;
+      can::CanFrame f;
+      while (mono_us() < until) bus_.receive(&f, until);
+    }
+    decoder_ = std::make_unique<can::Decoder>();
+    decoder_->listen_none();
+    decoder_->listen(can::MessageKind::kForceCommand, 0xFFFF);
+    decoder_->listen(can::MessageKind::kControllerStatus, 0xFFFF);
+  }
+
+  void tick(std::uint64_t k, time_us t) override {
+    now_ = t;
+    for (const auto& [when, frame] : opt_.inject) {
+      if (micros(when) == t || (k == 0 && when < 0)) send(frame);
+    }
+  }
+
+  void deliver_nav(std::size_t i, const NavSolution& nav) override {
+    const std::size_t c =
+        enc_.encode(static_cast<std::uint8_t>(i), nav, frames_.data(), frames_.size());
+    if (c == 0) throw std::runtime_error("navigation sample outside the catalogue range");
+    send_all(c);
+  }
+
+  void nav_done(time_us t) override { fw_.run(t); }
+
+  void control_step(time_us t, std::vector<StepOutcome>* out) override {
+    step_of_stamp_[t] = res_.status.size();
+    res_.status.emplace_back(n_);
+    TimeSync ts;
+    ts.time = t;
+    ts.sequence = sequence_++;
+    ts.flags = kTimeSyncStep;
+    send_all(enc_.encode(ts, frames_.data(), frames_.size()));
+    fw_.run(t);
+    std::fill(got_force_.begin(), got_force_.end(), false);
+    const std::uint64_t give_up = mono_us() + static_cast<std::uint64_t>(opt_.step_timeout_s * 1e6);
+    for (;;) {
+      bool all = true;
+      for (bool g : got_force_) all = all && g;
+      if (all) break;
+      can::CanFrame f;
+      if (bus_.receive(&f, kExternal ? mono_us() + 20000 : 0) == hal::RecvResult::kFrame) {
+        handle(f);
+        continue;
+      }
+      if (!kExternal || mono_us() > give_up) {
+        throw std::runtime_error("t = " + std::to_string(static_cast<double>(t) * 1e-6) +
+                                 " s: no force command from vehicle(s)" + missing(got_force_));
+      }
+    }
+    // In-process: the status frames are already queued behind the force commands.
+    if (!kExternal) drain();
+    for (std::size_t i = 0; i < n_; ++i) (*out)[i].tau_cmd = tau_hold_[i];
+  }
+
+  void finish(time_us) override {
+    // End of run: the firmware processes exit on this; collect the last status frames.
+    TimeSync end;
+    end.time = now_;
+    end.sequence = sequence_++;
+    end.flags = kTimeSyncEnd;
+    send_all(enc_.encode(end, frames_.data(), frames_.size()));
+    fw_.run(now_);
+    if (kExternal) {
+      const std::uint64_t until = mono_us() + 300000;
+      can::CanFrame f;
+      while (mono_us() < until) {
+        if (bus_.receive(&f, until) == hal::RecvResult::kFrame) handle(f);
+      }
+    } else {
+      drain();
+    }
+    res_.sim_drops = decoder_->drops();
+  }
+
+ private:
+  static std::string missing(const std::vector<bool>& seen) {
+    std::string who;
+    for (std::size_t i = 0; i < seen.size(); ++i)
+      if (!seen[i]) who += " " + std::to_string(i + 1);
+    return who;
+  }
+
+  void send(const can::CanFrame& f) {
+    fw_.set_time(now_);
+    // Deadline 1 s: a full TX queue on the simulator's side is an error, not a wait forever.
+    if (bus_.send(f, kExternal ? mono_us() + 1000000 : 0) != hal::SendResult::kSent) {
+      throw std::runtime_error("simulator could not send a frame (bus full or down)");
+    }
+    writer_.write(f, now_);
+    ++res_.frames_sent;
+  }
+  void send_all(std::size_t count) {
+    for (std::size_t k = 0; k < count; ++k) send(frames_[k]);
+  }
+
+  void handle(const can::CanFrame& f) {
+    writer_.write(f, now_);
+    ++res_.frames_received;
+    if (!decoder_->accept(f, now_, &msg_)) return;
+    if (msg_.vehicle >= n_) return;
+    if (msg_.type == can::DecodedType::kForce && msg_.force.stamp == now_) {
+      tau_hold_[msg_.vehicle] = msg_.force.tau.template cast<double>();
+      got_force_[msg_.vehicle] = true;
+    } else if (msg_.type == can::DecodedType::kStatus) {
+      const auto it = step_of_stamp_.find(msg_.status.stamp);
+      if (it != step_of_stamp_.end()) res_.status[it->second][msg_.vehicle] = msg_.status;
+    }
+  }
+  void drain() {
+    can::CanFrame f;
+    while (bus_.receive(&f, 0) == hal::RecvResult::kFrame) handle(f);
+  }
+
+  void wait_for_hello() {
+    std::vector<bool> hello(n_, false);
+    std::size_t seen = 0;
+    const std::uint64_t give_up =
+        mono_us() + static_cast<std::uint64_t>(opt_.hello_timeout_s * 1e6);
+    can::Decoder hello_decoder;
+    while (seen < n_) {
+      if (mono_us() > give_up) {
+        throw std::runtime_error("no firmware announced itself for vehicle(s)" + missing(hello));
+      }
+      can::CanFrame f;
+      if (bus_.receive(&f, mono_us() + 50000) != hal::RecvResult::kFrame) continue;
+      if (hello_decoder.accept(f, 0, &msg_) && msg_.type == can::DecodedType::kStatus &&
+          msg_.vehicle < n_ && !hello[msg_.vehicle]) {
+        hello[msg_.vehicle] = true;
         ++seen;
       }
     }
   }
-  {
-    LeaderReference lr;
-    lr.helix = ref;
-    send_all(enc.encode(lr, frames.data(), frames.size()));
-    if (io.external) {  // let announcements in flight arrive and be discarded
-      const std::uint64_t until = mono_us() + 200000;
-      can::CanFrame f;
-      while (mono_us() < until) io.receive(&f, until);
-    }
-  }
-  decoder = std::make_unique<can::Decoder>();
-  decoder->listen_none();
-  decoder->listen(can::MessageKind::kForceCommand, 0xFFFF);
-  decoder->listen(can::MessageKind::kControllerStatus, 0xFFFF);
 
-  std::uint32_t sequence = 0;
-  const auto wall_start = std::chrono::steady_clock::now();
-  for (std::uint64_t k = 0; k <= total; ++k) {
-    const double t = static_cast<double>(k) * s.plant_step;
-    const time_us t_us = micros(t);
-    now_us = t_us;
-    for (const auto& [when, frame] : opt.inject) {
-      if (micros(when) == t_us || (k == 0 && when < 0)) {
-        io.send(frame, now_us);
-        writer.write(frame, now_us);
-        ++res.frames_sent;
-      }
-    }
+  std::size_t n_;
+  Bus& bus_;
+  Firmware& fw_;
+  const CanSilOptions& opt_;
+  CanSilResult& res_;
+  CandumpWriter writer_;
+  can::Encoder enc_;
+  std::unique_ptr<can::Decoder> decoder_;
+  std::vector<can::CanFrame> frames_;
+  std::vector<Vec5d> tau_hold_;
+  std::vector<bool> got_force_;
+  std::map<time_us, std::size_t> step_of_stamp_;
+  can::Decoded msg_;
+  time_us now_ = 0;
+  std::uint32_t sequence_ = 0;
+};
 
-    if (k % nav_every == 0) {
-      for (std::size_t i = 0; i < n; ++i) {
-        NavSolution nav;
-        nav.stamp = t_us;
-        const PlantState& x = plants[i].state();
-        Vec5d eta = x.eta, nu = x.nu;
-        for (int a = 0; a < 5; ++a) {
-          if (s.eta_noise[a] > 0) eta[a] += s.eta_noise[a] * nav_rng[i].normal();
-          if (s.nu_noise[a] > 0) nu[a] += s.nu_noise[a] * nav_rng[i].normal();
-        }
-        eta[kPsi] = std::remainder(eta[kPsi], 2.0 * M_PI);
-        nav.eta = to_real(eta);
-        nav.nu = to_real(nu);
-        if (opt.drop_nav && opt.drop_nav(i, t)) continue;
-        const std::size_t c =
-            enc.encode(static_cast<std::uint8_t>(i), nav, frames.data(), frames.size());
-        if (c == 0) throw std::runtime_error("navigation sample outside the catalogue range");
-        send_all(c);
-      }
-      if (k % ctrl_every != 0) io.pump(t_us);
-    }
-
-    if (k % ctrl_every == 0) {
-      const std::size_t step_index = log.t.size();
-      step_of_stamp[t_us] = step_index;
-      res.status.emplace_back(n);
-      TimeSync ts;
-      ts.time = t_us;
-      ts.sequence = sequence++;
-      ts.flags = kTimeSyncStep;
-      send_all(enc.encode(ts, frames.data(), frames.size()));
-      io.pump(t_us);
-      std::fill(got_force.begin(), got_force.end(), false);
-      const std::uint64_t give_up =
-          mono_us() + static_cast<std::uint64_t>(opt.step_timeout_s * 1e6);
-      for (;;) {
-        bool all = true;
-        for (bool g : got_force) all = all && g;
-        if (all) break;
-        can::CanFrame f;
-        if (io.receive(&f, io.external ? mono_us() + 20000 : 0)) {
-          handle(f);
-          continue;
-        }
-        if (!io.external || mono_us() > give_up) {
-          std::string who;
-          for (std::size_t i = 0; i < n; ++i)
-            if (!got_force[i]) who += " " + std::to_string(i + 1);
-          throw std::runtime_error("t = " + std::to_string(t) +
-                                   " s: no force command from vehicle(s)" + who);
-        }
-      }
-      // In-process: the status frames are already queued behind the force commands.
-      if (!io.external) {
-        can::CanFrame f;
-        while (io.receive(&f, 0)) handle(f);
-      }
-
-      std::vector<VehicleSample> row(n);
-      const ReferenceSample r = helix_reference(ref, static_cast<real_t>(t));
-      for (std::size_t i = 0; i < n; ++i) {
-        VehicleSample& v = row[i];
-        const PlantState& x = plants[i].state();
-        v.eta = x.eta;
-        v.nu = x.nu;
-        v.tau_cmd = tau_hold[i];
-        v.tau_applied = plants[i].saturate(tau_hold[i]);
-        v.eta_ref = to_double(r.eta) + s.vehicles[i].offset;
-        v.eta_error = x.eta - v.eta_ref;
-        v.eta_error[kTheta] = std::remainder(v.eta_error[kTheta], 2.0 * M_PI);
-        v.eta_error[kPsi] = std::remainder(v.eta_error[kPsi], 2.0 * M_PI);
-        v.position_error = v.eta_error.head<3>().norm();
-        v.tau_d_true = plants[i].lumped_disturbance(nominal, t, v.tau_applied);
-        v.diag = StepDiagnostics{};
-      }
-      log.t.push_back(t);
-      log.steps.push_back(std::move(row));
-      if (opt.progress && std::chrono::steady_clock::now() - wall_start > std::chrono::seconds(1)) {
-        std::fprintf(stderr, "\r  CAN SIL t = %6.1f / %.0f s", t, s.duration);
-      }
-    }
-    if (k == total) break;
-    for (std::size_t i = 0; i < n; ++i) plants[i].step(t, s.plant_step, tau_hold[i]);
-  }
-  if (opt.progress) std::fprintf(stderr, "\r%60s\r", "");
-
-  // End of run: the firmware processes exit on this; collect the last status frames.
-  TimeSync end;
-  end.time = now_us;
-  end.sequence = sequence++;
-  end.flags = kTimeSyncEnd;
-  send_all(enc.encode(end, frames.data(), frames.size()));
-  io.pump(now_us);
-  if (io.external) {
-    const std::uint64_t until = mono_us() + 300000;
-    can::CanFrame f;
-    while (mono_us() < until) {
-      if (io.receive(&f, until)) handle(f);
-    }
-  } else {
-    can::CanFrame f;
-    while (io.receive(&f, 0)) handle(f);
-  }
-  res.sim_drops = decoder->drops();
+template <class Bus, class Firmware>
+CanSilResult run_over_can(const Scenario& s, Bus& bus, Firmware& fw, const CanSilOptions& opt) {
+  CanSilResult res;
+  CanTransport<Bus, Firmware> transport(s.vehicles.size(), bus, fw, opt, &res);
+  LoopOptions loop;
+  loop.progress = opt.progress;
+  loop.label = "CAN SIL";
+  loop.drop_nav = opt.drop_nav;
+  res.log = run_fleet(s, transport, loop);
   return res;
 }
 
@@ -282,70 +300,19 @@ AppConfig app_config(const Scenario& s, std::size_t i, can::FrameMode mode) {
   return a;
 }
 
-CanSilResult run_can_sil(const Scenario& s, HostBus& bus, const CanSilOptions& options) {
-  Io io;
-  io.external = true;
-  io.send = [&](const can::CanFrame& f, time_us) {
-    // Deadline 1 s: a full TX queue on the simulator's side is an error, not a wait forever.
-    if (bus.send(f, mono_us() + 1000000) != hal::SendResult::kSent) {
-      throw std::runtime_error("simulator could not send a frame (bus full or down)");
-    }
-  };
-  io.receive = [&](can::CanFrame* f, std::uint64_t deadline) {
-    return bus.receive(f, deadline) == hal::RecvResult::kFrame;
-  };
-  io.pump = [](time_us) {};
-  return run_loop(s, options, io);
+template <class Bus>
+CanSilResult run_can_sil(const Scenario& s, Bus& bus, const CanSilOptions& options) {
+  ExternalFirmware elsewhere;
+  return run_over_can(s, bus, elsewhere, options);
 }
+template CanSilResult run_can_sil(const Scenario&, hal::SocketCanBus&, const CanSilOptions&);
+template CanSilResult run_can_sil(const Scenario&, hal::HubBus&, const CanSilOptions&);
 
 CanSilResult run_can_sil_inprocess(const Scenario& s, const CanSilOptions& options,
                                    const InProcessHooks& hooks) {
-  const std::size_t n = s.vehicles.size();
-  using Bus = hal::MemBus<kMaxVehicles + 1, 4096>;
-  auto bus = std::make_unique<Bus>();
-  auto apps = std::make_unique<std::vector<VehicleApp>>(n);
-  std::vector<hal::LockstepClock> clocks(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const Status st = (*apps)[i].init(app_config(s, i, options.frame_mode));
-    if (st != Status::kOk) {
-      throw std::runtime_error("vehicle " + std::to_string(i + 1) +
-                               ": firmware rejected its configuration: " + to_string(st));
-    }
-  }
-  Bus::Port& sim_port = bus->port(n);
-  Io io;
-  io.send = [&](const can::CanFrame& f, time_us t) {
-    bus->set_time(t);
-    sim_port.send(f, 0);
-  };
-  io.receive = [&](can::CanFrame* f, std::uint64_t) {
-    return sim_port.receive(f, 0) == hal::RecvResult::kFrame;
-  };
-  io.pump = [&](time_us t) {
-    bus->set_time(t);
-    for (std::size_t i = 0; i < n; ++i) {
-      VehicleApp& app = (*apps)[i];
-      Bus::Port& port = bus->port(i);
-      can::CanFrame f;
-      while (port.receive(&f, 0) == hal::RecvResult::kFrame) {
-        app.on_frame(f, clocks[i].now_us());
-        time_us step_t = 0;
-        if (app.take_step_request(&step_t)) {
-          clocks[i].advance_to(step_t);
-          app.step(step_t);
-          for (std::size_t k = 0; k < app.outbox_size(); ++k) {
-            const can::CanFrame& out = app.outbox()[k];
-            if (hooks.drop_frame && hooks.drop_frame(i, out, static_cast<double>(t) * 1e-6))
-              continue;
-            port.send(out, 0);
-          }
-          app.clear_outbox();
-        }
-      }
-    }
-  };
-  CanSilResult r = run_loop(s, options, io);
-  if (hooks.apps_out != nullptr) *hooks.apps_out = *apps;
+  InProcessFirmware fw(s, options.frame_mode, hooks);
+  CanSilResult r = run_over_can(s, fw.simulator_port(), fw, options);
+  if (hooks.apps_out != nullptr) *hooks.apps_out = fw.apps();
   return r;
 }
 

@@ -1,14 +1,13 @@
-// SIL over CAN: the simulator as one participant of a CAN bus. It owns the clock (lockstep),
-// steps the true plants, publishes each vehicle's navigation frames, sends a TimeSync frame
-// with the step flag at every control instant, waits for every vehicle's force command and
-// applies it. The firmware (firmware/app VehicleApp) runs either in this process on an
-// in-memory bus (run_can_sil_inprocess) or as N separate auv_fw processes on SocketCAN or the
-// userspace hub (run_can_sil on an opened HostBus).
+// SIL over CAN: the fleet loop (sim_host/runner/fleet_loop.hpp) with a CAN transport. The
+// simulator is one participant of the bus: it publishes each vehicle's navigation frames,
+// sends a TimeSync frame with the step flag at every control instant and waits for every
+// vehicle's force command. The firmware (VehicleApp under firmware/app/lockstep_driver.hpp)
+// runs either in this process on an in-memory bus (run_can_sil_inprocess) or as N separate
+// auv_fw processes on SocketCAN or the userspace hub (run_can_sil on an opened HAL bus).
 //
-// The order of events mirrors sim_host/runner/sil_runner.cpp exactly (navigation delivery,
-// then at a control instant the neighbours' previous plans, every vehicle's step, the plant
-// step), and every value crosses the bus as IEEE binary64, so a lockstep run over CAN equals
-// the in-process run_sil() bit for bit (tests/unit/test_can_sil.cpp checks it).
+// The loop, the noise streams and the order of events are run_sil()'s own; every value crosses
+// the bus as IEEE binary64, so a lockstep run over CAN equals the in-process run_sil() bit for
+// bit (tests/unit/test_can_sil.cpp checks it).
 #pragma once
 
 #include <cstdint>
@@ -19,8 +18,9 @@
 #include "firmware/app/vehicle_app.hpp"
 #include "firmware/msg/vehicle_messages.hpp"
 #include "firmware/protocol/transfer.hpp"
+#include "hal/linux/hub_bus.hpp"
+#include "hal/linux/socketcan_bus.hpp"
 #include "sim_host/can_sil/candump_log.hpp"
-#include "sim_host/can_sil/host_bus.hpp"
 #include "sim_host/runner/sil_runner.hpp"
 #include "sim_host/scenario/scenario.hpp"
 
@@ -52,8 +52,11 @@ struct CanSilResult {
 // AppConfig of vehicle i from the scenario (the same ControllerConfig as run_sil).
 AppConfig app_config(const Scenario& s, std::size_t i, can::FrameMode mode);
 
-// Multi-process (or any external firmware): the simulator on an opened bus.
-CanSilResult run_can_sil(const Scenario& s, HostBus& bus, const CanSilOptions& options);
+// Multi-process (or any external firmware): the simulator on an opened HAL bus.
+template <class Bus>
+CanSilResult run_can_sil(const Scenario& s, Bus& bus, const CanSilOptions& options);
+extern template CanSilResult run_can_sil(const Scenario&, hal::SocketCanBus&, const CanSilOptions&);
+extern template CanSilResult run_can_sil(const Scenario&, hal::HubBus&, const CanSilOptions&);
 
 // Everything in this process on an in-memory bus: N VehicleApps and the simulator.
 // drop_frame (optional) may withhold a frame sent by a vehicle (e.g. to silence a neighbour).

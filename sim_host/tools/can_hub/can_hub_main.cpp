@@ -1,4 +1,5 @@
-// auv_canhub: the userspace CAN bus for hosts whose kernel has no CAN (see hal/linux/hub_bus.hpp).
+// auv_canhub: the userspace CAN bus for hosts whose kernel has no CAN (server side; clients:
+// hal/linux/hub_bus.hpp).
 //   auv_canhub NAME [--exit-when-empty]
 // Clients (auv_fw --bus hub:NAME, auv_can_sil --bus hub:NAME) connect to it; it relays every
 // frame to every other client in one total order. SIGINT/SIGTERM stop it.
@@ -8,7 +9,7 @@
 #include <cstring>
 #include <string>
 
-#include "hal/linux/hub_bus.hpp"
+#include "sim_host/tools/can_hub/hub_server.hpp"
 
 namespace {
 volatile bool g_stop = false;
@@ -26,5 +27,5 @@ int main(int argc, char** argv) {
   signal(SIGINT, on_signal);
   signal(SIGTERM, on_signal);
   signal(SIGPIPE, SIG_IGN);
-  return auv::hal::run_hub(argv[1], &g_stop, exit_when_empty);
+  return auv::tools::run_hub(argv[1], &g_stop, exit_when_empty);
 }

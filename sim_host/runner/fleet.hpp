@@ -1,0 +1,49 @@
+// The simulated fleet of one scenario: the true plants, their navigation sensors (with the
+// scenario's noise, one seeded stream per vehicle) and the formation reference the samples
+// are measured against. Only the simulator sees this; a vehicle sees its navigation samples.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "firmware/reference/helix.hpp"
+#include "sim_host/plant/plant.hpp"
+#include "sim_host/runner/rng.hpp"
+#include "sim_host/runner/run_log.hpp"
+#include "sim_host/scenario/scenario.hpp"
+
+namespace auv::sim {
+
+// The scenario's reference helix in the firmware's scalar type (what the leader broadcasts).
+HelixParams helix_params(const Scenario& s);
+
+// The true plant of vehicle i (nominal scaled by the plant factors and the seeded random
+// uncertainty).
+PlantSpec plant_spec(const Scenario& s, std::size_t i);
+
+class Fleet {
+ public:
+  explicit Fleet(const Scenario& s);
+
+  std::size_t size() const { return plants_.size(); }
+  const Plant& plant(std::size_t i) const { return plants_[i]; }
+
+  // Vehicle i's navigation sample at t: its true state plus the sensor noise (draws from the
+  // vehicle's noise stream, so call it once per sample), heading wrapped to (-pi, pi].
+  NavSolution navigation(std::size_t i, time_us t);
+
+  // The record of vehicle i at control time t (s) for the command it produced.
+  VehicleSample sample(std::size_t i, double t, const ReferenceSample& r, const Vec5d& tau_cmd,
+                       const StepDiagnostics& diag) const;
+
+  // Advances every plant by dt with its held command.
+  void step(double t, double dt, const std::vector<Vec5d>& tau_hold);
+
+ private:
+  const Scenario& s_;
+  Model5d nominal_;
+  std::vector<Plant> plants_;
+  std::vector<Rng> nav_rng_;
+};
+
+}  // namespace auv::sim
