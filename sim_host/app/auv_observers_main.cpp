@@ -154,7 +154,7 @@ int main(int argc, char** argv) {
       s = auv::sim::load_scenario(scenario_path);
       if (!scheme.empty()) s.scheme = scheme;
       if (duration > 0) s.duration = duration;
-      s.observer_kind = kind;
+      auv::parse_observer_kind(kind.c_str(), &s.controller.observer_kind);  // checked above
       auv::sim::validate_scenario(s);
     } catch (const auv::sim::ScenarioError& e) {
       std::cerr << "error: " << e.what() << "\n";

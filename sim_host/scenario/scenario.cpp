@@ -216,13 +216,17 @@ void read_current(Reader r, CurrentSpec* c) {
   r.finish();
 }
 
+Vec5 to_real(const Vec5d& v) {
+  return v.cast<real_t>();
+}
+
 // Optional [astasmc]: every key optional, defaults = the firmware's tuned gains.
-void read_astasmc(Reader r, AstasmcSettings* a) {
-  auto vec = [&](const std::string& key, Vec5d* out) {
-    if (r.has(key)) *out = r.positive_vec5(key);
+void read_astasmc(Reader r, AstasmcGains* a) {
+  auto vec = [&](const std::string& key, Vec5* out) {
+    if (r.has(key)) *out = to_real(r.positive_vec5(key));
   };
-  auto scalar = [&](const std::string& key, double* out) {
-    if (r.has(key)) *out = r.positive(key);
+  auto scalar = [&](const std::string& key, real_t* out) {
+    if (r.has(key)) *out = static_cast<real_t>(r.positive(key));
   };
   vec("lambda", &a->lambda);
   vec("mu", &a->mu);
@@ -243,44 +247,26 @@ void read_astasmc(Reader r, AstasmcSettings* a) {
   r.finish();
 }
 
-// Optional [conventional_dlmpc]: every key optional, defaults = the firmware's gains.
-void read_conventional(Reader r, ConventionalSettings* c) {
-  if (r.has("lambda")) c->lambda = r.positive_vec5("lambda");
-  if (r.has("kp")) c->kp = r.positive_vec5("kp");
-  if (r.has("kd")) c->kd = r.positive_vec5("kd");
-  if (r.has("observer")) {
-    c->observer = r.string("observer");
-    ObserverKind kind;
-    if (!parse_observer_kind(c->observer.c_str(), &kind)) {
-      r.fail("observer", "unknown observer \"" + c->observer +
-                             "\"; expected one of: " + std::string(kObserverKindNames));
-    }
+ObserverKind read_observer_kind(Reader& r, const std::string& key) {
+  const std::string name = r.string(key);
+  ObserverKind kind;
+  if (!parse_observer_kind(name.c_str(), &kind)) {
+    r.fail(key, "unknown observer \"" + name +
+                    "\"; expected one of: " + std::string(kObserverKindNames));
   }
+  return kind;
+}
+
+// Optional [conventional_dlmpc]: every key optional, defaults = the firmware's gains.
+void read_conventional(Reader r, ConventionalDlmpcSettings* c) {
+  if (r.has("lambda")) c->lambda = to_real(r.positive_vec5("lambda"));
+  if (r.has("kp")) c->kp = to_real(r.positive_vec5("kp"));
+  if (r.has("kd")) c->kd = to_real(r.positive_vec5("kd"));
+  if (r.has("observer")) c->observer_kind = read_observer_kind(r, "observer");
   r.finish();
 }
 
 }  // namespace
-
-ConventionalSettings::ConventionalSettings() {
-  const ConventionalDlmpcSettings g{};
-  lambda = g.lambda.cast<double>();
-  kp = g.kp.cast<double>();
-  kd = g.kd.cast<double>();
-}
-
-AstasmcSettings::AstasmcSettings() {
-  const AstasmcGains g = astasmc_gains_default();
-  lambda = g.lambda.cast<double>();
-  mu = g.mu.cast<double>();
-  alpha_init = g.alpha_init.cast<double>();
-  alpha_min = g.alpha_min.cast<double>();
-  alpha_max = g.alpha_max.cast<double>();
-  v_max = g.v_max.cast<double>();
-  omega1 = static_cast<double>(g.omega1);
-  gamma1 = static_cast<double>(g.gamma1);
-  epsilon = static_cast<double>(g.epsilon);
-  leader_gain = static_cast<double>(g.leader_gain);
-}
 
 void validate_scenario(const Scenario& s) {
   auto fail = [&](const std::string& field, const std::string& what) {
@@ -334,11 +320,6 @@ void validate_scenario(const Scenario& s) {
            "initial pitch must be inside limits.theta_max (" + Reader::fmt(s.theta_max) + ")");
     }
   }
-  ObserverKind observer_kind;
-  if (!parse_observer_kind(s.observer_kind.c_str(), &observer_kind)) {
-    fail("observer.kind", "unknown observer \"" + s.observer_kind +
-                              "\"; expected one of: " + std::string(kObserverKindNames));
-  }
   Scheme scheme;
   if (!parse_scheme(s.scheme.c_str(), &scheme)) {
     fail("scenario.scheme",
@@ -374,7 +355,15 @@ Scenario load_scenario(const std::string& path) {
     s.nav_period = t.positive("nav_period");
     s.plant_step = t.in_range("plant_step", 0.0, 0.01);  // >= 100 Hz
     if (!(s.plant_step > 0)) t.fail("plant_step", "expected a number in (0, 0.01], got 0");
-    s.horizon = static_cast<int>(t.integer("horizon", 1, static_cast<int64_t>(kMaxHorizon)));
+    if (t.has("horizon")) {
+      const int64_t h = t.integer("horizon", INT64_MIN, INT64_MAX);
+      if (h != static_cast<int64_t>(kDefaultHorizon)) {
+        t.fail("horizon", "expected " + std::to_string(kDefaultHorizon) +
+                              " (the MPC horizon is fixed when the firmware is built: "
+                              "kDefaultHorizon in firmware/core/config.hpp), got " +
+                              std::to_string(h));
+      }
+    }
     t.finish();
   }
   {
@@ -423,61 +412,60 @@ Scenario load_scenario(const std::string& path) {
     s.theta_max = t.in_range("theta_max", 0.0, 1.5, true);
     t.finish();
   }
+  ControllerConfig& c = s.controller;
   {
     Reader t = r.sub("gains");
-    s.q1 = t.positive_vec5("Q1");
-    s.qij = t.positive_vec5("Qij");
-    s.q2 = t.positive_vec5("Q2");
-    s.r1 = t.positive_vec5("R1");
-    s.r2 = t.positive_vec5("R2");
-    s.kp = t.positive_vec5("Kp");
-    s.kv = t.positive_vec5("Kv");
-    s.lambda1 = t.positive_vec5("Lambda1");
-    s.lambda2 = t.positive_vec5("Lambda2");
+    c.weights.q1 = to_real(t.positive_vec5("Q1"));
+    c.weights.qij = to_real(t.positive_vec5("Qij"));
+    c.weights.q2 = to_real(t.positive_vec5("Q2"));
+    c.weights.r1 = to_real(t.positive_vec5("R1"));
+    c.weights.r2 = to_real(t.positive_vec5("R2"));
+    c.gains.kp = to_real(t.positive_vec5("Kp"));
+    c.gains.kv = to_real(t.positive_vec5("Kv"));
+    c.gains.lambda1 = to_real(t.positive_vec5("Lambda1"));
+    c.gains.lambda2 = to_real(t.positive_vec5("Lambda2"));
     t.finish();
   }
   {
     Reader t = r.sub("observer");
-    s.alpha1 = t.in_range("alpha1", 2.0 / 3.0, 1.0, true);
-    s.beta1 = t.positive("beta1");
-    s.beta2 = t.positive("beta2");
-    s.beta3 = t.positive("beta3");
-    if (!(s.beta3 < 2.0 * s.alpha1 * s.beta1 * s.beta2)) {
+    const double alpha1 = t.in_range("alpha1", 2.0 / 3.0, 1.0, true);
+    const double beta1 = t.positive("beta1");
+    const double beta2 = t.positive("beta2");
+    const double beta3 = t.positive("beta3");
+    if (!(beta3 < 2.0 * alpha1 * beta1 * beta2)) {
       t.fail("beta3", "expected beta3 < 2 alpha1 beta1 beta2 = " +
-                          Reader::fmt(2.0 * s.alpha1 * s.beta1 * s.beta2) + " (Appendix A), got " +
-                          Reader::fmt(s.beta3));
+                          Reader::fmt(2.0 * alpha1 * beta1 * beta2) + " (Appendix A), got " +
+                          Reader::fmt(beta3));
     }
-    if (t.has("kind")) {
-      s.observer_kind = t.string("kind");
-      ObserverKind kind;
-      if (!parse_observer_kind(s.observer_kind.c_str(), &kind)) {
-        t.fail("kind", "unknown observer \"" + s.observer_kind +
-                           "\"; expected one of: " + std::string(kObserverKindNames));
-      }
+    c.observer.alpha1 = static_cast<real_t>(alpha1);
+    c.observer.beta1 = static_cast<real_t>(beta1);
+    c.observer.beta2 = static_cast<real_t>(beta2);
+    c.observer.beta3 = static_cast<real_t>(beta3);
+    if (t.has("kind")) c.observer_kind = read_observer_kind(t, "kind");
+    if (t.has("leso_bandwidth")) {
+      c.leso_bandwidth = static_cast<real_t>(t.positive("leso_bandwidth"));
     }
-    if (t.has("leso_bandwidth")) s.leso_bandwidth = t.positive("leso_bandwidth");
     t.finish();
   }
-  if (r.has("astasmc")) read_astasmc(r.sub("astasmc"), &s.astasmc);
-  if (r.has("conventional_dlmpc")) read_conventional(r.sub("conventional_dlmpc"), &s.conventional);
-  s.hier_q1 = s.q1;
-  s.hier_qij = s.qij;
-  s.hier_q2 = s.q2;
-  s.hier_r1 = s.r1;
-  s.hier_r2 = s.r2;
+  if (r.has("astasmc")) read_astasmc(r.sub("astasmc"), &c.astasmc);
+  if (r.has("conventional_dlmpc")) read_conventional(r.sub("conventional_dlmpc"), &c.conventional);
+  s.hierarchical_weights = c.weights;
   if (r.has("hierarchical_dlmpc")) {
     Reader t = r.sub("hierarchical_dlmpc");
-    if (t.has("Q1")) s.hier_q1 = t.positive_vec5("Q1");
-    if (t.has("Qij")) s.hier_qij = t.positive_vec5("Qij");
-    if (t.has("Q2")) s.hier_q2 = t.positive_vec5("Q2");
-    if (t.has("R1")) s.hier_r1 = t.positive_vec5("R1");
-    if (t.has("R2")) s.hier_r2 = t.positive_vec5("R2");
+    MpcWeights& w = s.hierarchical_weights;
+    if (t.has("Q1")) w.q1 = to_real(t.positive_vec5("Q1"));
+    if (t.has("Qij")) w.qij = to_real(t.positive_vec5("Qij"));
+    if (t.has("Q2")) w.q2 = to_real(t.positive_vec5("Q2"));
+    if (t.has("R1")) w.r1 = to_real(t.positive_vec5("R1"));
+    if (t.has("R2")) w.r2 = to_real(t.positive_vec5("R2"));
     if (t.has("model_uncertainty")) {
-      s.hier_model_uncertainty = t.in_range("model_uncertainty", 0.0, 10.0);
+      c.mpc.model_uncertainty = static_cast<real_t>(t.in_range("model_uncertainty", 0.0, 10.0));
     }
-    if (t.has("velocity_margin")) s.hier_velocity_margin = t.in_range("velocity_margin", 0.0, 0.5);
+    if (t.has("velocity_margin")) {
+      c.mpc.velocity_margin = static_cast<real_t>(t.in_range("velocity_margin", 0.0, 0.5));
+    }
     if (t.has("lyapunov_share")) {
-      s.hier_lyapunov_share = t.in_range("lyapunov_share", 1e-3, 1.0);
+      c.mpc.lyapunov_share = static_cast<real_t>(t.in_range("lyapunov_share", 1e-3, 1.0));
     }
     t.finish();
   }
@@ -507,20 +495,25 @@ Scenario load_scenario(const std::string& path) {
   }
   if (r.has("mpc")) {
     Reader t = r.sub("mpc");
-    if (t.has("max_sqp_iterations")) {
-      s.mpc_max_sqp_iterations = static_cast<int>(t.integer("max_sqp_iterations", 1, 1000));
-    }
-    if (t.has("max_qp_iterations")) {
-      s.mpc_max_qp_iterations = static_cast<int>(t.integer("max_qp_iterations", 1, 10000));
+    // Both DLMPC layers take the same solver settings.
+    for (SolverSettings* m : {&c.mpc.position, &c.mpc.velocity}) {
+      if (t.has("max_sqp_iterations")) {
+        m->max_sqp_iterations =
+            static_cast<std::uint16_t>(t.integer("max_sqp_iterations", 1, 1000));
+      }
+      if (t.has("max_qp_iterations")) {
+        m->max_qp_iterations = static_cast<std::uint16_t>(t.integer("max_qp_iterations", 1, 10000));
+      }
+      if (t.has("state_penalty"))
+        m->state_penalty = static_cast<real_t>(t.positive("state_penalty"));
     }
     if (t.has("input_cost")) {
-      s.mpc_input_cost = t.string("input_cost");
-      if (s.mpc_input_cost != "offset_free" && s.mpc_input_cost != "literal") {
-        t.fail("input_cost",
-               "expected \"offset_free\" or \"literal\", got \"" + s.mpc_input_cost + "\"");
+      const std::string cost = t.string("input_cost");
+      if (cost != "offset_free" && cost != "literal") {
+        t.fail("input_cost", "expected \"offset_free\" or \"literal\", got \"" + cost + "\"");
       }
+      c.mpc.literal_input_cost = cost == "literal";
     }
-    if (t.has("state_penalty")) s.mpc_state_penalty = t.positive("state_penalty");
     t.finish();
   }
   {

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "firmware/control/controller_config.hpp"
 #include "sim_host/plant/current.hpp"
 #include "sim_host/plant/disturbance.hpp"
 
@@ -26,20 +27,6 @@ struct VehicleSpec {
   Vec5d offset = Vec5d::Zero();  // d_ir
 };
 
-// Scheme (c) gains, optional [astasmc] table; defaults = astasmc_gains_default() (firmware).
-struct AstasmcSettings {
-  Vec5d lambda, mu, alpha_init, alpha_min, alpha_max, v_max;
-  double omega1 = 0, gamma1 = 0, epsilon = 0, leader_gain = 0;
-  AstasmcSettings();  // the firmware defaults
-};
-
-// Optional [conventional_dlmpc]: scheme (b)'s comparison-law gains and observer.
-struct ConventionalSettings {
-  Vec5d lambda, kp, kd;
-  std::string observer = "leso";
-  ConventionalSettings();  // the firmware defaults
-};
-
 struct Scenario {
   std::string file;  // where it was loaded from
   std::string name;
@@ -47,11 +34,12 @@ struct Scenario {
   double duration = 300.0;  // s
   std::uint64_t seed = 1;
 
-  // Timing (s). The plant step, navigation period and control period must nest.
+  // Timing (s). The plant step, navigation period and control period must nest. The MPC
+  // horizon is not a scenario value: it is kDefaultHorizon, fixed when the firmware is built
+  // (timing.horizon may state it and is refused if it says anything else).
   double control_period = 0.1;
   double nav_period = 0.02;
   double plant_step = 0.01;
-  int horizon = 10;
 
   // Reference helix (27).
   double helix_radius = 35.0, helix_rate = 0.0, helix_climb = -0.06;
@@ -76,28 +64,15 @@ struct Scenario {
   Vec5d nu_max, tau_max;
   double z_min = -200.0, z_max = 50.0, theta_max = 0.6;
 
-  // Table 2.
-  Vec5d q1, qij, q2, r1, r2, kp, kv, lambda1, lambda2;
-  double alpha1 = 0.75, beta1 = 0.8, beta2 = 0.7, beta3 = 0.2;
-  // Observer kind (observer.kind, optional, default the paper's "fftes") and the linear ESO's
-  // bandwidth (observer.leso_bandwidth, optional, rad/s). docs/scenario.md, docs/observer.md.
-  std::string observer_kind = "fftes";
-  double leso_bandwidth = 1.0;
-  AstasmcSettings astasmc;            // optional [astasmc] table
-  ConventionalSettings conventional;  // optional [conventional_dlmpc] table
-  // Optional [hierarchical_dlmpc]: scheme (a)'s own MPC weights (default: the [gains] ones).
-  // Table 2's R1, R2, Q2 do not converge with vehicle set A (docs/solver.md, "Weights").
-  Vec5d hier_q1, hier_qij, hier_q2, hier_r1, hier_r2;
-  // ... and its first-input safeguards (docs/solver.md, "Velocity box"); defaults = firmware's.
-  double hier_model_uncertainty = 0.2;
-  double hier_velocity_margin = 0.01;
-  double hier_lyapunov_share = 0.5;
-
-  // Optional [mpc] table: DLMPC solver settings (docs/scenario.md). Defaults = the firmware's.
-  int mpc_max_sqp_iterations = 2;
-  int mpc_max_qp_iterations = 24;
-  std::string mpc_input_cost = "offset_free";  // or "literal" (the paper's |u|^2_R)
-  double mpc_state_penalty = 1e4;
+  // The controller's own settings ([gains], [observer], [astasmc], [conventional_dlmpc],
+  // [hierarchical_dlmpc], [mpc]), read straight into the firmware's configuration, whose
+  // defaults are the firmware's own. controller_config() adds what is per vehicle (index,
+  // offset, neighbours) and what the simulator shares with the controller in double (nominal
+  // model, reference, limits, periods, scheme).
+  ControllerConfig controller{};
+  // Scheme (a)'s own MPC weights ([hierarchical_dlmpc]; default: the [gains] ones). Table 2's
+  // R1, R2, Q2 do not converge with vehicle set A (docs/solver.md, "Weights").
+  MpcWeights hierarchical_weights{};
 
   std::vector<VehicleSpec> vehicles;
   std::vector<std::vector<double>> adjacency;  // a_ij: i receives from j

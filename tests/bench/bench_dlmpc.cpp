@@ -129,8 +129,10 @@ sim::Scenario paper_full_step_scenario(bool to_convergence) {
   sim::Scenario s = sim::load_scenario(test::scenario_path("paper_dlmpc.toml"));
   s.duration = 120.0;
   if (to_convergence) {
-    s.mpc_max_sqp_iterations = 400;
-    s.mpc_max_qp_iterations = 20000;
+    for (SolverSettings* m : {&s.controller.mpc.position, &s.controller.mpc.velocity}) {
+      m->max_sqp_iterations = 400;
+      m->max_qp_iterations = 20000;
+    }
   }
   return s;
 }

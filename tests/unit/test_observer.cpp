@@ -465,9 +465,10 @@ TEST_CASE("closed loop: tau_d_hat agrees with the simulator's true lumped force"
   // Figure 4 table, docs/observer.md). Model error 15 %, restoring moment, sinusoids kept.
   sim::Scenario s = paper_scenario();
   s.disturbance.bias.setZero();
-  s.observer_kind = "fftes";
+  s.controller.observer_kind = ObserverKind::kFftes;
   const sim::RunLog log = sim::run_sil(s);
-  const double beta2 = s.beta2, beta3 = s.beta3;
+  const double beta2 = static_cast<double>(s.controller.observer.beta2),
+               beta3 = static_cast<double>(s.controller.observer.beta3);
   for (std::size_t i = 0; i < s.vehicles.size(); ++i) {
     // sigma_bar per component: the truth's own largest rate after the transient.
     sim::Vec5d rate = sim::Vec5d::Zero(), err = sim::Vec5d::Zero();
@@ -490,7 +491,7 @@ TEST_CASE("closed loop: tau_d_hat agrees with the simulator's true lumped force"
 
 TEST_CASE("scenario: observer.kind is optional, strict, and reaches the controller") {
   const sim::Scenario paper = paper_scenario();
-  REQUIRE(paper.observer_kind == "fftes");
+  REQUIRE(paper.controller.observer_kind == ObserverKind::kFftes);
   REQUIRE(sim::controller_config(paper, 0).observer_kind == ObserverKind::kFftes);
 
   std::ifstream in(std::string(AUV_SOURCE_DIR) + "/sim_host/scenarios/paper.toml");

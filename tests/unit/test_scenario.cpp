@@ -9,8 +9,10 @@
 #include <string>
 
 #include "firmware/core/config.hpp"
+#include "sim_host/runner/sil_runner.hpp"
 #include "sim_host/scenario/scenario.hpp"
 
+using namespace auv;
 using namespace auv::sim;
 namespace fs = std::filesystem;
 
@@ -63,19 +65,24 @@ TEST_CASE("the shipped paper scenario is Section 5.1 and Table 2") {
   REQUIRE(s.vehicles[2].offset - s.vehicles[3].offset == (Vec5d() << 0, -6, -8, 0, 0).finished());
   REQUIRE(s.nu_max == (Vec5d() << 2, 1.2, 0.7, 0.1, 0.3).finished());
   REQUIRE(s.tau_max == Vec5d::Constant(500));
-  REQUIRE(s.kp == (Vec5d() << 5, 5, 5, 1, 1).finished());
-  REQUIRE(s.kv == (Vec5d() << 3, 3, 3, 1, 1).finished());
-  REQUIRE(s.q1 == (Vec5d() << 1e3, 1e3, 1e3, 1e2, 1e2).finished());
-  REQUIRE(s.qij == (Vec5d() << 1e3, 1e3, 1e3, 10, 10).finished());
-  REQUIRE(s.q2 == (Vec5d() << 1e2, 1e2, 1e2, 10, 10).finished());
-  REQUIRE(s.r1 == Vec5d::Constant(1e-2));
-  REQUIRE(s.r2 == Vec5d::Constant(1e-1));
-  REQUIRE(s.alpha1 == 0.75);
-  REQUIRE(s.beta1 == 0.8);
-  REQUIRE(s.beta2 == 0.7);
-  REQUIRE(s.beta3 == 0.2);
+  // The controller's own settings land in the firmware's configuration, in its scalar type.
+  const ControllerConfig& c = s.controller;
+  auto real = [](const Vec5d& v) { return Vec5(v.cast<real_t>()); };
+  REQUIRE(c.gains.kp == real((Vec5d() << 5, 5, 5, 1, 1).finished()));
+  REQUIRE(c.gains.kv == real((Vec5d() << 3, 3, 3, 1, 1).finished()));
+  REQUIRE(c.weights.q1 == real((Vec5d() << 1e3, 1e3, 1e3, 1e2, 1e2).finished()));
+  REQUIRE(c.weights.qij == real((Vec5d() << 1e3, 1e3, 1e3, 10, 10).finished()));
+  REQUIRE(c.weights.q2 == real((Vec5d() << 1e2, 1e2, 1e2, 10, 10).finished()));
+  REQUIRE(c.weights.r1 == real(Vec5d::Constant(1e-2)));
+  REQUIRE(c.weights.r2 == real(Vec5d::Constant(1e-1)));
+  REQUIRE(s.hierarchical_weights.r1 == real((Vec5d() << 40, 40, 40, 100, 100).finished()));
+  REQUIRE(s.hierarchical_weights.q1 == c.weights.q1);  // not in [hierarchical_dlmpc]: [gains]'
+  REQUIRE(c.observer.alpha1 == static_cast<real_t>(0.75));
+  REQUIRE(c.observer.beta1 == static_cast<real_t>(0.8));
+  REQUIRE(c.observer.beta2 == static_cast<real_t>(0.7));
+  REQUIRE(c.observer.beta3 == static_cast<real_t>(0.2));
   REQUIRE(s.control_period == 0.1);
-  REQUIRE(s.horizon == 10);
+  REQUIRE(controller_config(s, 0).horizon == kDefaultHorizon);
   REQUIRE(s.mass_scale == Vec5d::Constant(0.85));
   REQUIRE(s.helix_rate == Approx(M_PI / 200));
   REQUIRE(s.disturbance.bias == (Vec5d() << 0.2, 0.1, 0.05, 0.2, 0.3).finished());
@@ -114,8 +121,9 @@ TEST_CASE("each kind of bad field gives its own clear message") {
        "field 'formation.adjacency': expected 4 rows (one per vehicle), got 3"},
       {"selfloop", "[0, 1, 0, 0],\n  [0, 0, 1, 0],", "[0, 1, 1, 0],\n  [0, 0, 1, 0],",
        "field 'formation.adjacency[2]': a vehicle cannot be its own neighbour"},
-      {"horizon", "horizon = 10", "horizon = 99",
-       "field 'timing.horizon': expected an integer in [1, 20], got 99"},
+      {"horizon", "horizon = 10", "horizon = 12",
+       "field 'timing.horizon': expected 10 (the MPC horizon is fixed when the firmware is "
+       "built"},
       {"pitch", "eta0 = [17.0, 28.0, -2.0, 0.08, 2.0]", "eta0 = [17.0, 28.0, -2.0, 0.9, 2.0]",
        "field 'vehicles[0].eta0': initial pitch must be inside limits.theta_max"},
       {"syntax", "seed = 1", "seed = = 1", "TOML syntax error at line"},
@@ -130,6 +138,36 @@ TEST_CASE("each kind of bad field gives its own clear message") {
     messages.insert(msg.substr(path.size()));
   }
   REQUIRE(messages.size() == std::size(cases));  // every kind has its own message
+}
+
+TEST_CASE("the horizon is the compile-time one for every scheme; any other value is refused") {
+  // Before, a runtime horizon silently changed the broadcast length of backstepping and
+  // ASTASMC while the DLMPCs refused it; now the file may only restate kDefaultHorizon.
+  const std::string n = std::to_string(kDefaultHorizon);
+  for (const char* scheme :
+       {"backstepping", "hierarchical_dlmpc", "conventional_dlmpc", "astasmc"}) {
+    INFO(scheme);
+    const std::string named = std::string("scheme = \"") + scheme + "\"";
+    const std::string base = variant("scheme = \"backstepping\"", named, "scheme_ok");
+    REQUIRE(controller_config(load_scenario(base), 0).horizon == kDefaultHorizon);
+    for (int other : {1, static_cast<int>(kDefaultHorizon) - 1,
+                      static_cast<int>(kDefaultHorizon) + 1, static_cast<int>(kMaxHorizon)}) {
+      std::string text = read(base);
+      const std::string from = "horizon = " + n;
+      const std::size_t at = text.find(from);
+      REQUIRE(at != std::string::npos);
+      text.replace(at, from.size(), "horizon = " + std::to_string(other));
+      const fs::path p = fs::temp_directory_path() / "auv_scenario_horizon.toml";
+      std::ofstream(p) << text;
+      const std::string msg = error_of(p.string());
+      INFO(msg);
+      REQUIRE(msg.find("field 'timing.horizon': expected " + n) != std::string::npos);
+      REQUIRE(msg.find("got " + std::to_string(other)) != std::string::npos);
+    }
+  }
+  // Omitted, it is the compile-time value.
+  const Scenario s = load_scenario(variant("horizon = " + n, "", "no_horizon"));
+  REQUIRE(controller_config(s, 0).horizon == kDefaultHorizon);
 }
 
 TEST_CASE("any fleet size from 1 to the compile-time maximum loads") {
