@@ -18,7 +18,9 @@ ip -details link show vcan0 | head -1
 candump_pid=$!
 sleep 0.5
 
-echo "== HAL SocketCAN backend on vcan0 (FD + classic, kernel filters, time stamps, SO_RXQ_OVFL)"
+echo "== HAL bus contract on SocketCAN vcan0 (FD + classic, order, kernel filters, stamps, stats)"
+"$build/tests/test_hal" -w NoTests "[socketcan]"
+echo "== HAL SocketCAN backend particulars (SO_RXQ_OVFL drop count)"
 "$build/tests/test_hal" -w NoTests "SocketCAN backend*"
 
 echo "== multi-process SIL on vcan0 (CAN FD)"

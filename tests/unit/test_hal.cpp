@@ -1,5 +1,7 @@
-// HAL backends (issue 6): in-memory bus, userspace hub bus (real sockets between threads),
-// SocketCAN (opens where the kernel has CAN, reports why not where it has not).
+// HAL backends: the bus contract (tests/hal/bus_conformance.hpp) over the in-memory bus, the
+// userspace hub bus (real sockets between threads) and SocketCAN (hidden tag [socketcan]: run
+// where vcan0 exists, e.g. scripts/vcan_vm/guest_check.sh), the clock contract, and what is
+// particular to each backend.
 #include <errno.h>
 #include <sys/socket.h>
 #include <sys/un.h>
@@ -9,11 +11,14 @@
 #include <cstring>
 #include <thread>
 
+#include "hal/bus_contract.hpp"
 #include "hal/clock.hpp"
 #include "hal/linux/hub_bus.hpp"
 #include "hal/linux/linux_clock.hpp"
 #include "hal/linux/socketcan_bus.hpp"
 #include "hal/mem/mem_bus.hpp"
+#include "sim_host/tools/can_hub/hub_server.hpp"
+#include "tests/hal/bus_conformance.hpp"
 #include "tests/support/no_heap.hpp"
 
 using namespace auv;
@@ -34,7 +39,98 @@ std::uint64_t now() {
   return MonotonicClock{}.now_us();
 }
 
+// Two ports of an in-memory bus whose owner has set its time to 1000 us.
+struct MemFixture {
+  using Bus = MemBus<2, 64>::Port;
+  static constexpr bool kFd = true;
+  MemFixture() : bus(std::make_unique<MemBus<2, 64>>()) { bus->set_time(1000); }
+  Bus& node(std::size_t k) { return bus->port(k); }
+  std::uint64_t deadline(std::uint64_t) { return 0; }  // single-threaded: nothing to wait for
+  std::uint64_t stamp_floor() { return 1000; }
+  std::unique_ptr<MemBus<2, 64>> bus;
+};
+
+// Two clients of a hub served by a thread; up once each client has heard the other.
+struct HubFixture {
+  using Bus = HubBus;
+  static constexpr bool kFd = true;
+  HubFixture() : name("test_hal_contract_" + std::to_string(getpid())) {
+    hub = std::thread([this] { tools::run_hub(name, &stop, false); });
+    REQUIRE(a.open(name, now() + 2000000));
+    REQUIRE(b.open(name, now() + 2000000));
+    // The hub accepts asynchronously: ping both ways until heard, then drain the extra pings.
+    for (HubBus* from : {&a, &b}) {
+      HubBus* to = from == &a ? &b : &a;
+      bool heard = false;
+      for (int tries = 0; tries < 200 && !heard; ++tries) {
+        REQUIRE(from->send(frame(0x7FF, 0, 0), now() + 100000) == SendResult::kSent);
+        can::CanFrame ping;
+        heard = to->receive(&ping, now() + 20000) == RecvResult::kFrame;
+      }
+      REQUIRE(heard);
+    }
+    for (HubBus* x : {&a, &b}) {
+      can::CanFrame ping;
+      while (x->receive(&ping, now() + 50000) == RecvResult::kFrame) {
+      }
+    }
+  }
+  ~HubFixture() {
+    a.close();
+    b.close();
+    stop = true;
+    hub.join();
+  }
+  Bus& node(std::size_t k) { return k == 0 ? a : b; }
+  std::uint64_t deadline(std::uint64_t us) { return now() + us; }
+  std::uint64_t stamp_floor() { return realtime_us() - 5000000; }  // CLOCK_REALTIME stamps
+  std::string name;
+  volatile bool stop = false;
+  std::thread hub;
+  HubBus a, b;
+};
+
+// Two sockets on vcan0 (the kernel loops frames back to the other sockets of the host).
+struct SocketCanFixture {
+  using Bus = SocketCanBus;
+  static constexpr bool kFd = true;
+  SocketCanFixture() {
+    INFO(a.error());
+    REQUIRE(a.open("vcan0"));
+    REQUIRE(b.open("vcan0"));
+  }
+  Bus& node(std::size_t k) { return k == 0 ? a : b; }
+  std::uint64_t deadline(std::uint64_t us) { return now() + us; }
+  std::uint64_t stamp_floor() { return realtime_us() - 5000000; }
+  SocketCanBus a, b;
+};
+
 }  // namespace
+
+AUV_BUS_CONTRACT_TESTS(MemFixture, "in-memory", "[hal]")
+AUV_BUS_CONTRACT_TESTS(HubFixture, "userspace hub", "[hal]")
+AUV_BUS_CONTRACT_TESTS(SocketCanFixture, "SocketCAN vcan0", "[.][socketcan]")
+
+// The contract's traits accept every backend and refuse what is not one.
+static_assert(is_can_bus_v<MemBus<2, 4>::Port> && is_can_bus_v<HubBus> &&
+              is_can_bus_v<SocketCanBus>);
+static_assert(!is_can_bus_v<int> && !is_can_bus_v<LockstepClock>);
+static_assert(is_clock_v<LockstepClock> && is_clock_v<MonotonicClock>);
+static_assert(!is_clock_v<HubBus>);
+
+TEST_CASE("clock contract: every clock is monotonic in microseconds") {
+  MonotonicClock mono;
+  std::uint64_t last = mono.now_us();
+  for (int k = 0; k < 1000; ++k) {
+    const std::uint64_t t = mono.now_us();
+    REQUIRE(t >= last);
+    last = t;
+  }
+  LockstepClock lockstep;
+  lockstep.advance_to(100);
+  lockstep.advance_to(50);  // never backwards
+  REQUIRE(lockstep.now_us() == 100);
+}
 
 TEST_CASE("memory bus: broadcast to the other ports in order, filters, overflow, no heap") {
   auto bus = std::make_unique<MemBus<3, 4>>();
@@ -63,13 +159,6 @@ TEST_CASE("memory bus: broadcast to the other ports in order, filters, overflow,
   REQUIRE(bus->port(0).stats().tx_error == 1);
 }
 
-TEST_CASE("lockstep clock never runs backwards") {
-  LockstepClock c;
-  c.advance_to(100);
-  c.advance_to(50);
-  REQUIRE(c.now_us() == 100);
-}
-
 TEST_CASE("wire format of the userspace bus: round trip and rejection of bad packets") {
   const can::CanFrame f = frame(0x123, 64, 7);
   const WireFrame w = to_wire(f);
@@ -94,7 +183,7 @@ TEST_CASE("wire format of the userspace bus: round trip and rejection of bad pac
 TEST_CASE("hub bus: one total order to every other client, filters, timestamps") {
   const std::string name = "test_hal_" + std::to_string(getpid());
   volatile bool stop = false;
-  std::thread hub([&] { run_hub(name, &stop, false); });
+  std::thread hub([&] { tools::run_hub(name, &stop, false); });
   HubBus a, b, c;
   REQUIRE(a.open(name, now() + 2000000));
   REQUIRE(b.open(name, now() + 2000000));
@@ -187,26 +276,8 @@ TEST_CASE("SocketCAN backend on vcan0 (or the reason it cannot open)") {
     REQUIRE(bus.receive(&f, 0) == RecvResult::kError);
     return;
   }
-  // With vcan0 (e.g. inside scripts/vcan_vm): a second socket sees our FD and classic frames
-  // with kernel time stamps, and kernel filters apply.
-  SocketCanBus rx;
-  REQUIRE(rx.open("vcan0"));
-  const CanFilter only_0x123[] = {{0x123, 0x7FF}};
-  REQUIRE(rx.set_filters(only_0x123, 1));
-  REQUIRE(bus.send(frame(0x122, 8, 1, false), now() + 100000) == SendResult::kSent);
-  REQUIRE(bus.send(frame(0x123, 64, 2, true), now() + 100000) == SendResult::kSent);
-  REQUIRE(bus.send(frame(0x123, 8, 3, false), now() + 100000) == SendResult::kSent);
+  // With vcan0 (e.g. inside scripts/vcan_vm; the contract tests [socketcan] run there too).
   can::CanFrame f;
-  REQUIRE(rx.receive(&f, now() + 1000000) == RecvResult::kFrame);
-  REQUIRE(f.fd);
-  REQUIRE(f.len == 64);
-  REQUIRE(f.data[0] == 2);
-  REQUIRE(f.stamp_us > 0);
-  REQUIRE(rx.receive(&f, now() + 1000000) == RecvResult::kFrame);
-  REQUIRE_FALSE(f.fd);
-  REQUIRE(f.data[0] == 3);
-  REQUIRE(rx.receive(&f, now() + 100000) == RecvResult::kTimeout);
-
   // Receive-queue overflow: a socket with the smallest receive buffer that is not read while
   // 200 frames arrive drops most of them; SO_RXQ_OVFL reports how many.
   SocketCanBus slow;
