@@ -53,15 +53,6 @@ bool from_wire(const void* packet, std::size_t size, can::CanFrame* f) {
   return true;
 }
 
-HubBus::~HubBus() {
-  close();
-}
-
-void HubBus::close() {
-  if (fd_ >= 0) ::close(fd_);
-  fd_ = -1;
-}
-
 bool HubBus::open(const std::string& name, std::uint64_t connect_deadline_us) {
   close();
   sockaddr_un a;

@@ -12,6 +12,7 @@
 #include <string>
 
 #include "hal/can_bus.hpp"
+#include "hal/linux/socket_io.hpp"
 
 struct sockaddr_un;
 
@@ -34,31 +35,19 @@ WireFrame to_wire(const can::CanFrame& f);
 // False for a packet that is not a well-formed WireFrame (wrong size, magic, length).
 bool from_wire(const void* packet, std::size_t size, can::CanFrame* f);
 
-class HubBus {
+class HubBus : public SocketBackend {
  public:
-  HubBus() = default;
-  ~HubBus();
-  HubBus(const HubBus&) = delete;
-  HubBus& operator=(const HubBus&) = delete;
-
   // Connects to the hub of bus `name`, retrying until connect_deadline_us (the hub may still
   // be starting).
   bool open(const std::string& name, std::uint64_t connect_deadline_us = 0);
-  void close();
-  const std::string& error() const { return error_; }
 
   SendResult send(const can::CanFrame& f, std::uint64_t deadline_us);
   RecvResult receive(can::CanFrame* f, std::uint64_t deadline_us);
   bool set_filters(const CanFilter* filters, std::size_t n);
-  BusStats stats() const { return stats_; }
-  int fd() const { return fd_; }
 
  private:
-  int fd_ = -1;
   CanFilter filters_[16]{};
   std::size_t filter_count_ = 0;
-  BusStats stats_{};
-  std::string error_;
 };
 
 }  // namespace auv::hal

@@ -4,12 +4,18 @@
 #include <poll.h>
 #include <sys/socket.h>
 #include <sys/time.h>
+#include <unistd.h>
 
 #include <cstring>
 
 #include "hal/linux/linux_clock.hpp"
 
 namespace auv::hal {
+
+void SocketBackend::close() {
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+}
 
 int remaining_ms(std::uint64_t deadline_us) {
   const std::uint64_t now = MonotonicClock{}.now_us();

@@ -6,10 +6,32 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <string>
 
 #include "hal/can_bus.hpp"
 
 namespace auv::hal {
+
+// What the socket backends hold: the descriptor (closed with the object), the statistics and
+// the reason of the last failure.
+class SocketBackend {
+ public:
+  SocketBackend(const SocketBackend&) = delete;
+  SocketBackend& operator=(const SocketBackend&) = delete;
+
+  void close();
+  const std::string& error() const { return error_; }
+  BusStats stats() const { return stats_; }
+  int fd() const { return fd_; }
+
+ protected:
+  SocketBackend() = default;
+  ~SocketBackend() { close(); }
+
+  int fd_ = -1;
+  BusStats stats_{};
+  std::string error_;
+};
 
 // Milliseconds left until deadline_us, rounded up; 0 once it has passed.
 int remaining_ms(std::uint64_t deadline_us);

@@ -16,15 +16,6 @@
 
 namespace auv::hal {
 
-SocketCanBus::~SocketCanBus() {
-  close();
-}
-
-void SocketCanBus::close() {
-  if (fd_ >= 0) ::close(fd_);
-  fd_ = -1;
-}
-
 bool SocketCanBus::open(const std::string& ifname, bool fd_frames) {
   close();
   fd_frames_ = fd_frames;

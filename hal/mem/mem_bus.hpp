@@ -10,7 +10,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "hal/can_bus.hpp"
+#include "hal/bus_contract.hpp"
 
 namespace auv::hal {
 
@@ -71,11 +71,6 @@ class MemBus {
 
   Port& port(std::size_t k) { return ports_[k]; }
   void set_time(std::uint64_t t_us) { now_us_ = t_us; }
-  // Optional tap: sees every frame once, as sent (e.g. to write a candump log).
-  void set_tap(void (*tap)(void* ctx, const can::CanFrame& f), void* ctx) {
-    tap_ = tap;
-    tap_ctx_ = ctx;
-  }
 
  private:
   SendResult deliver(std::size_t from, const can::CanFrame& f) {
@@ -85,17 +80,15 @@ class MemBus {
       ++ports_[from].stats_.tx_error;
       return SendResult::kError;
     }
-    if (tap_ != nullptr) tap_(tap_ctx_, g);
     for (std::size_t k = 0; k < Ports; ++k) {
       if (k != from) ports_[k].push(g);
     }
     ++ports_[from].stats_.tx;
     return SendResult::kSent;
   }
+  static_assert(is_can_bus_v<Port>, "MemBus::Port must meet the HAL bus contract");
   std::array<Port, Ports> ports_{};
   std::uint64_t now_us_ = 0;
-  void (*tap_)(void*, const can::CanFrame&) = nullptr;
-  void* tap_ctx_ = nullptr;
 };
 
 }  // namespace auv::hal

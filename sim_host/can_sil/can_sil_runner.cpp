@@ -152,11 +152,7 @@ class CanTransport final : public Transport {
   void control_step(time_us t, std::vector<StepOutcome>* out) override {
     step_of_stamp_[t] = res_.status.size();
     res_.status.emplace_back(n_);
-    TimeSync ts;
-    ts.time = t;
-    ts.sequence = sequence_++;
-    ts.flags = kTimeSyncStep;
-    send_all(enc_.encode(ts, frames_.data(), frames_.size()));
+    send_time_sync(t, kTimeSyncStep);
     fw_.run(t);
     std::fill(got_force_.begin(), got_force_.end(), false);
     const std::uint64_t give_up = mono_us() + static_cast<std::uint64_t>(opt_.step_timeout_s * 1e6);
@@ -181,11 +177,7 @@ class CanTransport final : public Transport {
 
   void finish(time_us) override {
     // End of run: the firmware processes exit on this; collect the last status frames.
-    TimeSync end;
-    end.time = now_;
-    end.sequence = sequence_++;
-    end.flags = kTimeSyncEnd;
-    send_all(enc_.encode(end, frames_.data(), frames_.size()));
+    send_time_sync(now_, kTimeSyncEnd);
     fw_.run(now_);
     if (kExternal) {
       const std::uint64_t until = mono_us() + 300000;
@@ -218,6 +210,13 @@ class CanTransport final : public Transport {
   }
   void send_all(std::size_t count) {
     for (std::size_t k = 0; k < count; ++k) send(frames_[k]);
+  }
+  void send_time_sync(time_us t, std::uint8_t flags) {
+    TimeSync ts;
+    ts.time = t;
+    ts.sequence = sequence_++;
+    ts.flags = flags;
+    send_all(enc_.encode(ts, frames_.data(), frames_.size()));
   }
 
   void handle(const can::CanFrame& f) {

@@ -40,18 +40,8 @@ inline can::CanFrame test_frame(std::uint32_t id, std::uint8_t len, std::uint8_t
   return f;
 }
 
-template <class F>
-void check_fixture() {
-  static_assert(hal::is_can_bus_v<typename F::Bus>,
-                "the backend does not meet the HAL bus contract (hal/bus_contract.hpp)");
-}
-
-template <class F>
-void delivery() {
-  check_fixture<F>();
-  F fx;
-  auto& a = fx.node(0);
-  auto& b = fx.node(1);
+template <class F, class Bus = typename F::Bus>
+void delivery(F& fx, Bus& a, Bus& b) {
   const std::uint64_t floor = fx.stamp_floor();
   const can::CanFrame sent[] = {test_frame(0x101, 8, 10, false), test_frame(0x102, 0, 0, false),
                                 test_frame(0x103, 64, 20, true), test_frame(0x104, 12, 30, true),
@@ -82,21 +72,15 @@ void delivery() {
   REQUIRE(b.receive(&r, fx.deadline(50000)) == hal::RecvResult::kTimeout);  // nothing extra
 }
 
-template <class F>
-void empty_bus_times_out() {
-  check_fixture<F>();
-  F fx;
+template <class F, class Bus = typename F::Bus>
+void empty_bus_times_out(F& fx, Bus& a, Bus& b) {
   can::CanFrame r;
-  REQUIRE(fx.node(0).receive(&r, fx.deadline(20000)) == hal::RecvResult::kTimeout);
-  REQUIRE(fx.node(1).receive(&r, 0) == hal::RecvResult::kTimeout);
+  REQUIRE(a.receive(&r, fx.deadline(20000)) == hal::RecvResult::kTimeout);
+  REQUIRE(b.receive(&r, 0) == hal::RecvResult::kTimeout);
 }
 
-template <class F>
-void filters() {
-  check_fixture<F>();
-  F fx;
-  auto& a = fx.node(0);
-  auto& b = fx.node(1);
+template <class F, class Bus = typename F::Bus>
+void filters(F& fx, Bus& a, Bus& b) {
   const hal::CanFilter only_0x2x0[] = {{0x200, 0x70F}, {0x310, 0x7FF}};
   REQUIRE(b.set_filters(only_0x2x0, 2));
   for (std::uint32_t id : {0x100u, 0x200u, 0x201u, 0x2F0u, 0x310u, 0x311u}) {
@@ -115,11 +99,8 @@ void filters() {
   REQUIRE(r.id == 0x100);
 }
 
-template <class F>
-void invalid_lengths_refused() {
-  check_fixture<F>();
-  F fx;
-  auto& a = fx.node(0);
+template <class F, class Bus = typename F::Bus>
+void invalid_lengths_refused(F& fx, Bus& a, Bus& b) {
   const hal::BusStats before = a.stats();
   REQUIRE(a.send(test_frame(0x100, 9, 0, false), fx.deadline(100000)) == hal::SendResult::kError);
   std::uint64_t refused = 1;
@@ -131,15 +112,11 @@ void invalid_lengths_refused() {
   REQUIRE(a.stats().tx_error == before.tx_error + refused);
   REQUIRE(a.stats().tx == before.tx);
   can::CanFrame r;
-  REQUIRE(fx.node(1).receive(&r, fx.deadline(50000)) == hal::RecvResult::kTimeout);
+  REQUIRE(b.receive(&r, fx.deadline(50000)) == hal::RecvResult::kTimeout);
 }
 
-template <class F>
-void statistics() {
-  check_fixture<F>();
-  F fx;
-  auto& a = fx.node(0);
-  auto& b = fx.node(1);
+template <class F, class Bus = typename F::Bus>
+void statistics(F& fx, Bus& a, Bus& b) {
   const hal::BusStats a0 = a.stats(), b0 = b.stats();
   for (int k = 0; k < 10; ++k) {
     REQUIRE(a.send(test_frame(0x120, 8, static_cast<std::uint8_t>(k), false),
@@ -155,21 +132,35 @@ void statistics() {
   REQUIRE(b.stats().rx_overflow == b0.rx_overflow);
 }
 
+// Every clause of the contract, one section each (Catch runs the test case once per section,
+// so every clause gets a fresh fixture).
+template <class F>
+void bus_contract() {
+  static_assert(hal::is_can_bus_v<typename F::Bus>,
+                "the backend does not meet the HAL bus contract (hal/bus_contract.hpp)");
+  F fx;
+  auto& a = fx.node(0);
+  auto& b = fx.node(1);
+  SECTION("frames reach the other node unchanged, in order") {
+    delivery(fx, a, b);
+  }
+  SECTION("an empty bus times out") {
+    empty_bus_times_out(fx, a, b);
+  }
+  SECTION("acceptance filters") {
+    filters(fx, a, b);
+  }
+  SECTION("invalid lengths are refused and counted") {
+    invalid_lengths_refused(fx, a, b);
+  }
+  SECTION("statistics") {
+    statistics(fx, a, b);
+  }
+}
+
 }  // namespace auv::hal_contract
 
-#define AUV_BUS_CONTRACT_TESTS(Fixture, name, tags)                                            \
-  TEST_CASE("bus contract, " name ": frames reach the other node unchanged, in order", tags) { \
-    auv::hal_contract::delivery<Fixture>();                                                    \
-  }                                                                                            \
-  TEST_CASE("bus contract, " name ": an empty bus times out", tags) {                          \
-    auv::hal_contract::empty_bus_times_out<Fixture>();                                         \
-  }                                                                                            \
-  TEST_CASE("bus contract, " name ": acceptance filters", tags) {                              \
-    auv::hal_contract::filters<Fixture>();                                                     \
-  }                                                                                            \
-  TEST_CASE("bus contract, " name ": invalid lengths are refused and counted", tags) {         \
-    auv::hal_contract::invalid_lengths_refused<Fixture>();                                     \
-  }                                                                                            \
-  TEST_CASE("bus contract, " name ": statistics", tags) {                                      \
-    auv::hal_contract::statistics<Fixture>();                                                  \
+#define AUV_BUS_CONTRACT_TESTS(Fixture, name, tags) \
+  TEST_CASE("bus contract: " name, tags) {          \
+    auv::hal_contract::bus_contract<Fixture>();     \
   }
