@@ -104,13 +104,6 @@ int run(Bus& bus, auv::VehicleApp& app, const Options& o, auv::sim::CandumpWrite
   static_assert(auv::hal::is_can_bus_v<Bus>, "auv_fw runs on a HAL CAN bus");
   using auv::time_us;
   const auto v = static_cast<std::uint8_t>(o.vehicle - 1);
-  auto flush = [&](time_us t) {
-    if (out_log != nullptr) {
-      for (std::size_t k = 0; k < app.outbox_size(); ++k) log_sent(out_log, app.outbox()[k], t);
-    }
-    auv::flush_outbox(app, bus, mono_now() + 50000);
-  };
-
   if (o.lockstep) {
     auv::LockstepDriver<Bus> driver(app, bus);
     if (out_log != nullptr) driver.set_tap(&log_sent, out_log);
@@ -182,7 +175,10 @@ int run(Bus& bus, auv::VehicleApp& app, const Options& o, auv::sim::CandumpWrite
       if (woke > next + h) next = woke;  // do not try to catch up a backlog of periods
       const auto t = static_cast<time_us>(static_cast<std::int64_t>(woke - start) + mission_offset);
       app.step(t);
-      flush(t);
+      if (out_log != nullptr) {
+        for (std::size_t k = 0; k < app.outbox_size(); ++k) log_sent(out_log, app.outbox()[k], t);
+      }
+      auv::flush_outbox(app, bus, mono_now() + 50000);
       if (o.duration > 0 && static_cast<double>(woke - start) > o.duration * 1e6) break;
     }
   }

@@ -6,9 +6,9 @@
 #include <iostream>
 #include <string>
 
+#include "hal/linux/bus_spec.hpp"
 #include "hal/linux/linux_clock.hpp"
 #include "sim_host/can_sil/candump_log.hpp"
-#include "sim_host/can_sil/host_bus.hpp"
 
 int main(int argc, char** argv) {
   if (argc != 3) {
@@ -21,16 +21,21 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "error: frame '%s': %s\n", argv[2], err.c_str());
     return 2;
   }
-  try {
-    auto bus = auv::sim::open_host_bus(argv[1], true);
-    const auto res = bus->send(r.frame, auv::hal::MonotonicClock{}.now_us() + 1000000);
-    if (res != auv::hal::SendResult::kSent) {
-      std::fprintf(stderr, "error: send: %s\n", auv::hal::to_string(res));
-      return 1;
-    }
-  } catch (const std::exception& e) {
-    std::cerr << "error: " << e.what() << "\n";
+  auv::hal::BusSpec spec;
+  if (!auv::hal::parse_bus_spec(argv[1], &spec, &err)) {
+    std::fprintf(stderr, "error: bus: %s\n", err.c_str());
+    return 2;
+  }
+  auv::hal::SendResult res = auv::hal::SendResult::kError;
+  if (!auv::hal::open_bus(spec, true, 5000000, &err, [&](auto& bus) {
+        res = bus.send(r.frame, auv::hal::MonotonicClock{}.now_us() + 1000000);
+      })) {
+    std::cerr << "error: " << err << "\n";
     return 3;
+  }
+  if (res != auv::hal::SendResult::kSent) {
+    std::fprintf(stderr, "error: send: %s\n", auv::hal::to_string(res));
+    return 1;
   }
   return 0;
 }
