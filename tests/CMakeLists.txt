@@ -3,24 +3,57 @@ include(Catch)
 
 # Heap guard: every test binary links malloc/calloc/realloc/free wrapped and operator
 # new/delete replaced, so that code run inside auv::test::NoHeapScope aborts on any allocation.
-add_library(auv_no_heap STATIC support/no_heap.cpp)
+# An OBJECT library: its object file is part of every link, whatever the optimisation level
+# (from a static archive the linker would pull it only if an earlier object needed it).
+add_library(auv_no_heap OBJECT support/no_heap.cpp)
 target_include_directories(auv_no_heap PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_options(auv_no_heap PRIVATE -Wall -Wextra -Werror)
 target_link_options(auv_no_heap INTERFACE
   -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc -Wl,--wrap=free)
+
+# What each unit test links: the smallest library that holds the code it tests. A test not
+# listed links the whole host stack (auv_can_host).
+set(AUV_TEST_LIBS_test_angles auv_core)
+set(AUV_TEST_LIBS_test_model auv_core)
+set(AUV_TEST_LIBS_test_reference auv_core)
+set(AUV_TEST_LIBS_test_virtual_laws auv_core)
+set(AUV_TEST_LIBS_test_hal auv_hal_linux)
+set(AUV_TEST_LIBS_test_protocol auv_dbc)
+foreach(t astasmc closed_loop compare conventional_dlmpc dlmpc harder_sea heap_guard observer
+          paper_config plant scenario)
+  set(AUV_TEST_LIBS_test_${t} auv_sim)
+endforeach()
+# Tests that run the auv_sil executable.
+set(AUV_TESTS_USING_SIL_EXE test_observer test_scenario)
 
 # One executable per unit-test file (tests/unit/test_<area>.cpp), so areas stay independent.
 file(GLOB AUV_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_*.cpp)
 foreach(src ${AUV_UNIT_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE auv_sim auv_no_heap Catch2::Catch2WithMain)
-  # CAN protocol, HAL and the CAN SIL (issue 6).
-  target_link_libraries(${name} PRIVATE auv_can_host)
+  if(DEFINED AUV_TEST_LIBS_${name})
+    set(libs ${AUV_TEST_LIBS_${name}})
+  else()
+    set(libs auv_can_host)
+  endif()
+  target_link_libraries(${name} PRIVATE ${libs} auv_no_heap Catch2::Catch2WithMain)
   target_compile_options(${name} PRIVATE -Wall -Wextra -Werror)
-  target_compile_definitions(${name} PRIVATE
-    AUV_SOURCE_DIR="${PROJECT_SOURCE_DIR}" AUV_SIL_EXE="$<TARGET_FILE:auv_sil>")
-  add_dependencies(${name} auv_sil)
+  target_compile_definitions(${name} PRIVATE AUV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  if(NOT DEFINED AUV_TEST_LIBS_${name} OR name IN_LIST AUV_TESTS_USING_SIL_EXE)
+    target_compile_definitions(${name} PRIVATE AUV_SIL_EXE="$<TARGET_FILE:auv_sil>")
+    add_dependencies(${name} auv_sil)
+  endif()
   catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES LABELS unit)
+endforeach()
+
+# auv_can_sil refuses a bad --inject argument with a message (no uncaught exception).
+foreach(spec "x@123#00" "@123#00" "nan@123#00" "-1@123#00" "1@12345")
+  string(MAKE_C_IDENTIFIER "${spec}" tag)
+  add_test(NAME cli:can_sil_bad_inject_${tag}
+    COMMAND auv_can_sil -s ${PROJECT_SOURCE_DIR}/sim_host/scenarios/paper.toml --duration 1 -q
+            --inject ${spec})
+  set_tests_properties(cli:can_sil_bad_inject_${tag} PROPERTIES
+    PASS_REGULAR_EXPRESSION "error: --inject [^ ]+: expected T@FRAME")
 endforeach()
 
 # Multi-process SIL over CAN on the userspace bus (issue 6): works on kernels without CAN.
@@ -59,6 +92,12 @@ if(PkgConfig_FOUND AND NOT AUV_REAL_FLOAT)
     add_test(NAME test_ipopt_agreement COMMAND test_ipopt_agreement)
     set_tests_properties(test_ipopt_agreement PROPERTIES LABELS ipopt)
   endif()
+endif()
+
+# libFuzzer targets (tests/fuzz), clang only: cmake --preset host-fuzz.
+option(AUV_BUILD_FUZZ "Build the libFuzzer targets in tests/fuzz (clang)" OFF)
+if(AUV_BUILD_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 # Timing suite (Google Benchmark), not part of ctest: figures go to docs/ (tests/bench/).
