@@ -16,7 +16,9 @@
 
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <thread>
 
@@ -103,12 +105,19 @@ int main(int argc, char** argv) {
     const std::size_t at = spec.find('@');
     auv::sim::LogRecord r;
     std::string err;
-    if (at == std::string::npos ||
-        !auv::sim::parse_candump("(0.0) x " + spec.substr(at + 1), &r, &err)) {
+    const std::string when = at == std::string::npos ? "" : spec.substr(0, at);
+    char* end = nullptr;
+    const double t = std::strtod(when.c_str(), &end);
+    if (at == std::string::npos || when.empty() || *end != '\0' || !std::isfinite(t) || t < 0) {
+      std::cerr << "error: --inject " << spec
+                << ": expected T@FRAME with T a finite mission time >= 0 (s)\n";
+      return 2;
+    }
+    if (!auv::sim::parse_candump("(0.0) x " + spec.substr(at + 1), &r, &err)) {
       std::cerr << "error: --inject " << spec << ": expected T@FRAME " << err << "\n";
       return 2;
     }
-    opt.inject.emplace_back(std::stod(spec.substr(0, at)), r.frame);
+    opt.inject.emplace_back(t, r.frame);
   }
 
   volatile bool hub_stop = false;

@@ -1,11 +1,15 @@
 #include "sim_host/can_sil/candump_log.hpp"
 
 #include <cctype>
+#include <cstdint>
 #include <fstream>
 #include <stdexcept>
 
 namespace auv::sim {
 namespace {
+
+// Largest seconds field whose stamp, in microseconds, fits a uint64.
+constexpr std::uint64_t kMaxSeconds = (UINT64_MAX - 999999) / 1000000;
 
 int hex_value(char c) {
   if (c >= '0' && c <= '9') return c - '0';
@@ -17,11 +21,11 @@ int hex_value(char c) {
 }  // namespace
 
 std::string format_candump(const LogRecord& r) {
-  char head[96];
-  std::snprintf(head, sizeof head, "(%llu.%06llu) %s ",
+  char head[48];
+  std::snprintf(head, sizeof head, "(%llu.%06llu) ",
                 static_cast<unsigned long long>(r.stamp_us / 1000000),
-                static_cast<unsigned long long>(r.stamp_us % 1000000), r.iface.c_str());
-  std::string s = head;
+                static_cast<unsigned long long>(r.stamp_us % 1000000));
+  std::string s = head + r.iface + " ";
   char id[16];
   if (r.frame.extended) {
     std::snprintf(id, sizeof id, "%08X", static_cast<unsigned>(r.frame.id & 0x1FFFFFFF));
@@ -59,6 +63,9 @@ bool parse_candump(const std::string& line, LogRecord* r, std::string* error) {
   for (p = 1; p < dot; ++p) {
     if (!std::isdigit(static_cast<unsigned char>(line[p]))) return fail("bad time stamp seconds");
     sec = sec * 10 + static_cast<std::uint64_t>(line[p] - '0');
+    // The stamp is held in microseconds: seconds beyond what that holds are refused, not
+    // wrapped.
+    if (sec > kMaxSeconds) return fail("time stamp seconds out of range");
   }
   for (p = dot + 1; p < close; ++p) {
     if (!std::isdigit(static_cast<unsigned char>(line[p]))) return fail("bad time stamp fraction");

@@ -10,12 +10,14 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <ostream>
 #include <sstream>
 
 #include "firmware/control/formation_controller.hpp"
 #include "firmware/control/scheme.hpp"
+#include "sim_host/compare/input_checks.hpp"
 #include "sim_host/compare/summary_reader.hpp"
 #include "sim_host/metrics/metrics.hpp"
 #include "sim_host/output/csv_log.hpp"
@@ -31,14 +33,6 @@ std::string join(const std::vector<std::string>& v, const char* sep) {
   std::string s;
   for (std::size_t i = 0; i < v.size(); ++i) s += (i ? sep : "") + v[i];
   return s;
-}
-
-std::string pending_note(const std::string& scheme) {
-  if (scheme == "hierarchical_dlmpc") return " (pending: issue 4, FFTESO + hierarchical DLMPC)";
-  if (scheme == "conventional_dlmpc") {
-    return " (pending: issue 5 scheme (b), built on issue 4's solver)";
-  }
-  return "";
 }
 
 std::string seconds_text(double s) {
@@ -95,52 +89,36 @@ std::vector<std::string> parse_scheme_list(const std::string& list) {
   return out;
 }
 
-std::string scheme_unavailable_reason(const Scenario& s, const std::string& scheme) {
-  Scenario probe = s;
-  probe.scheme = scheme;
-  ControllerConfig cfg;
-  try {
-    cfg = controller_config(probe, 0);
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  FormationController c;
-  const Status sc = c.configure(cfg);
-  if (sc != Status::kOk) {
-    return std::string("the controller rejects its configuration (") + to_string(sc) + ")";
-  }
-  NavSolution nav;
-  nav.stamp = 0;
-  nav.eta = s.vehicles[0].eta0.cast<real_t>();
-  nav.nu = s.vehicles[0].nu0.cast<real_t>();
-  if (c.on_nav(nav) != Status::kOk) return "the controller rejects the initial navigation sample";
-  ControlOutput out;
-  const Status st = c.step(0, &out);
-  if (st == Status::kNotReady) {
-    return "FormationController::step() answers 'not ready' for this scheme" + pending_note(scheme);
-  }
-  if (st != Status::kOk) return std::string("first step failed: ") + to_string(st);
-  return "";
-}
-
 int run_compare(const CompareOptions& o, std::ostream& out, std::ostream& err) {
+  // Every input is checked before the first file is written.
   Scenario base;
   std::vector<std::string> schemes = o.schemes.empty() ? paper_schemes() : o.schemes;
-  try {
-    base = load_scenario(o.scenario_path);
-    if (o.duration > 0) base.duration = o.duration;
-    if (o.seed >= 0) base.seed = static_cast<std::uint64_t>(o.seed);
-    validate_scenario(base);
-  } catch (const ScenarioError& e) {
-    err << "error: " << e.what() << "\n";
-    return 2;
+  std::string bad = check_scenario_path(o.scenario_path);
+  if (bad.empty()) {
+    try {
+      base = load_scenario(o.scenario_path);
+      if (o.duration > 0) base.duration = o.duration;
+      if (o.seed >= 0) base.seed = static_cast<std::uint64_t>(o.seed);
+      validate_scenario(base);
+    } catch (const ScenarioError& e) {
+      bad = e.what();
+    }
+  }
+  if (bad.empty() && o.folder.empty()) bad = check_results_name(base);
+  if (bad.empty()) bad = check_run_size(base);
+  for (std::size_t k = 0; bad.empty() && k < schemes.size(); ++k) {
+    bad = check_controller_configs(base, schemes[k]);
+  }
+  if (!bad.empty()) {
+    err << "error: " << bad << "\n";
+    return kExitBadInput;
   }
   const fs::path dir = o.folder.empty() ? fs::path(o.out_root) / base.name : fs::path(o.folder);
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) {
     err << "error: cannot create " << dir.string() << ": " << ec.message() << "\n";
-    return 4;
+    return kExitCannotWrite;
   }
   fs::copy_file(o.scenario_path, dir / "scenario.toml", fs::copy_options::overwrite_existing, ec);
 
@@ -151,14 +129,6 @@ int run_compare(const CompareOptions& o, std::ostream& out, std::ostream& err) {
   for (const std::string& name : schemes) {
     const fs::path sdir = dir / name;
     fs::create_directories(sdir, ec);
-    const std::string why = scheme_unavailable_reason(base, name);
-    if (!why.empty()) {
-      rows.push_back(unavailable_row(name, why));
-      std::ofstream(sdir / "summary.json") << unavailable_json(base.name, name, why);
-      fs::remove(sdir / "run.csv", ec);
-      if (!o.quiet) out << "  " << name << ": not available in this build: " << why << "\n";
-      continue;
-    }
     Scenario s = base;
     s.scheme = name;
     RunLog log;
@@ -169,7 +139,7 @@ int run_compare(const CompareOptions& o, std::ostream& out, std::ostream& err) {
       log = run_sil(s, ro);
     } catch (const std::exception& e) {
       err << "error: scheme " << name << ": " << e.what() << "\n";
-      return 3;
+      return kExitRunFailed;
     }
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -268,15 +238,32 @@ std::vector<std::string> seed_command(const MonteCarloOptions& o, long long seed
 
 int run_montecarlo(const MonteCarloOptions& o, std::ostream& out, std::ostream& err) {
   Scenario base;
-  try {
-    base = load_scenario(o.base.scenario_path);
-  } catch (const ScenarioError& e) {
-    err << "error: " << e.what() << "\n";
-    return 2;
+  std::string bad = check_scenario_path(o.base.scenario_path);
+  if (bad.empty()) {
+    try {
+      base = load_scenario(o.base.scenario_path);
+      if (o.base.duration > 0) base.duration = o.base.duration;
+      validate_scenario(base);
+    } catch (const ScenarioError& e) {
+      bad = e.what();
+    }
   }
-  if (o.seeds < 1 || o.jobs < 1) {
-    err << "error: --seeds and -j must be >= 1\n";
-    return 2;
+  if (bad.empty() && o.base.folder.empty()) bad = check_results_name(base);
+  if (bad.empty()) bad = check_run_size(base);
+  if (bad.empty() && (o.seeds < 1 || o.jobs < 1)) bad = "--seeds and -j must be >= 1";
+  if (bad.empty() &&
+      (o.first_seed < 0 || o.first_seed > std::numeric_limits<long long>::max() - (o.seeds - 1))) {
+    bad = "--first-seed: the seeds " + std::to_string(o.first_seed) + " + 0.." +
+          std::to_string(o.seeds - 1) + " leave [0, 9223372036854775807]";
+  }
+  const std::vector<std::string> schemes =
+      o.base.schemes.empty() ? paper_schemes() : o.base.schemes;
+  for (std::size_t k = 0; bad.empty() && k < schemes.size(); ++k) {
+    bad = check_controller_configs(base, schemes[k]);
+  }
+  if (!bad.empty()) {
+    err << "error: " << bad << "\n";
+    return kExitBadInput;
   }
   const fs::path dir = o.base.folder.empty()
                            ? fs::absolute(fs::path(o.base.out_root) / (base.name + "_mc"))

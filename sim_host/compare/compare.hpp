@@ -20,27 +20,22 @@ std::vector<std::string> paper_schemes();
 // ("--schemes: unknown scheme ...; expected one of ...") for an unknown name.
 std::vector<std::string> parse_scheme_list(const std::string& list);
 
-// Empty if this build can run `scheme` on `s`; otherwise why not. Decided by asking the real
-// controller: configure vehicle 1 with the scheme, hand it its first navigation sample and
-// step once at t = 0, exactly as the SIL runner's first step does. A scheme whose step()
-// answers "not ready" there is not implemented in this build.
-std::string scheme_unavailable_reason(const Scenario& s, const std::string& scheme);
-
 struct CompareOptions {
   std::string scenario_path;
   std::string out_root = "results";  // folder = out_root/<scenario name> unless `folder` set
   std::string folder;                // exact results folder (Monte Carlo seeds)
   std::vector<std::string> schemes;  // default: paper_schemes()
-  double duration = -1;              // > 0: override
-  long long seed = -1;               // >= 0: override
+  double duration = -1;              // > 0: override (the CLI refuses other given values)
+  long long seed = -1;               // >= 0: override (the CLI refuses other given values)
   bool plots = true;
   bool quiet = false;
   std::string plot_script;  // scripts/plot_results.py
   std::string python = "/usr/bin/python3";
 };
 
-// Returns the process exit code: 0 done (unavailable schemes are reported, not errors),
-// 2 bad scenario or scheme list, 3 a run failed, 4 cannot write the results.
+// Returns the process exit code (sim_host/compare/input_checks.hpp): 0 done; 2 bad scenario
+// file, field, override or scheme (checked before anything is written); 3 a run failed;
+// 4 cannot write the results.
 int run_compare(const CompareOptions& o, std::ostream& out, std::ostream& err);
 
 struct MonteCarloOptions {

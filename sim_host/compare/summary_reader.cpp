@@ -127,15 +127,6 @@ class Parser {
   std::size_t i_ = 0;
 };
 
-std::string escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out;
-}
-
 }  // namespace
 
 SchemeRow read_summary_row(const std::string& path) {
@@ -183,14 +174,6 @@ SchemeRow read_summary_row(const std::string& path) {
   s.state_violations = static_cast<long>(number("state_violations"));
   s.controller_faults = static_cast<long>(number("controller_faults"));
   return row_from_summary(scheme.text, s);
-}
-
-std::string unavailable_json(const std::string& scenario, const std::string& scheme,
-                             const std::string& why) {
-  std::ostringstream o;
-  o << "{\n  \"scenario\": \"" << escape(scenario) << "\",\n  \"scheme\": \"" << escape(scheme)
-    << "\",\n  \"available\": false,\n  \"reason\": \"" << escape(why) << "\"\n}\n";
-  return o.str();
 }
 
 }  // namespace auv::sim

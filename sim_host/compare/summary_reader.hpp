@@ -13,9 +13,4 @@ namespace auv::sim {
 // Throws std::runtime_error("<path>: ...") if the file is missing or malformed.
 SchemeRow read_summary_row(const std::string& path);
 
-// The "not available in this build" stub for a scheme (what compare writes instead of a
-// summary for a scheme this build cannot run).
-std::string unavailable_json(const std::string& scenario, const std::string& scheme,
-                             const std::string& why);
-
 }  // namespace auv::sim

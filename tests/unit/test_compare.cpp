@@ -1,4 +1,4 @@
-// SIL regression of the comparison (issue 5): each available scheme in the paper scenario,
+// SIL regression of the comparison: each scheme in the paper scenario,
 // the results folder and its table, determinism, the harder sea, bad scheme names, and the
 // Monte Carlo merge.
 #include <unistd.h>
@@ -59,18 +59,13 @@ std::vector<std::string> csv_fields(const std::string& line) {
 
 }  // namespace
 
-TEST_CASE("Every available scheme converges in the paper scenario and breaks no force limit") {
+TEST_CASE("Every scheme converges in the paper scenario and breaks no force limit") {
   const Scenario base = load_scenario(kPaper);
   // The paper's three schemes and the backstepping fallback (the comparison's extra row).
   std::vector<std::string> schemes = paper_schemes();
   schemes.push_back("backstepping");
   int ran = 0;
   for (const std::string& name : schemes) {
-    const std::string why = scheme_unavailable_reason(base, name);
-    if (!why.empty()) {
-      WARN(name << ": not available in this build: " << why);
-      continue;
-    }
     Scenario s = base;
     s.scheme = name;
     const Summary sum = summarize(run_sil(s));
@@ -86,12 +81,10 @@ TEST_CASE("Every available scheme converges in the paper scenario and breaks no 
     REQUIRE(sum.state_violations == 0);
     ++ran;
   }
-  // Scheme (c) exists in every build from this branch on, so the test is never vacuous.
-  REQUIRE(scheme_unavailable_reason(base, "astasmc").empty());
-  REQUIRE(ran >= 2);
+  REQUIRE(ran == static_cast<int>(schemes.size()));
 }
 
-TEST_CASE("compare writes the folder; unavailable schemes are reported, never given numbers") {
+TEST_CASE("compare writes the folder: every scheme's run and summary, the table, the scenario") {
   const fs::path dir = scratch("folder");
   CompareOptions o = quiet_compare(kPaper, dir);
   o.duration = 10;
@@ -99,19 +92,13 @@ TEST_CASE("compare writes the folder; unavailable schemes are reported, never gi
   std::ostringstream out, err;
   REQUIRE(run_compare(o, out, err) == 0);
   const std::string md = slurp(dir / "table.md");
-  const Scenario base = load_scenario(kPaper);
   for (const std::string& name : paper_schemes()) {
-    const bool available = scheme_unavailable_reason(base, name).empty();
-    REQUIRE(fs::exists(dir / name / "summary.json"));
-    REQUIRE(fs::exists(dir / name / "run.csv") == available);
+    REQUIRE(fs::exists(dir / name / "run.csv"));
     const SchemeRow row = read_summary_row((dir / name / "summary.json").string());
-    REQUIRE(row.available == available);
-    if (!available) {
-      REQUIRE(md.find("| " + paper_label(name) + " " + name) != std::string::npos);
-      REQUIRE(md.find("not available in this build") != std::string::npos);
-      for (double v : row.values) REQUIRE(std::isnan(v));
-    }
+    REQUIRE(row.available);
+    REQUIRE(md.find("| " + paper_label(name) + " " + name) != std::string::npos);
   }
+  REQUIRE(md.find("not available") == std::string::npos);
   REQUIRE(fs::exists(dir / "table.csv"));
   REQUIRE(fs::exists(dir / "scenario.toml"));
 }
@@ -138,7 +125,7 @@ TEST_CASE("Same seed => identical table bytes; another seed changes the harder s
   REQUIRE(slurp(a / "astasmc/run.csv") != slurp(c / "astasmc/run.csv"));
 }
 
-TEST_CASE("The harder sea runs for every available scheme and the table has every column") {
+TEST_CASE("The harder sea runs for every scheme and the table has every column") {
   const fs::path dir = scratch("harder");
   CompareOptions o = quiet_compare(kHarder, dir);
   o.schemes = paper_schemes();
@@ -157,7 +144,7 @@ TEST_CASE("The harder sea runs for every available scheme and the table has ever
     const std::vector<std::string> f = csv_fields(line);
     REQUIRE(f.size() == cols.size());
     ++rows;
-    if (f[2] != "1") continue;  // not available: no values, checked above
+    REQUIRE(f[2] == "1");  // every scheme ran
     for (std::size_t c = 0; c < kMetricCount; ++c) {
       INFO(f[0] << " " << metric_info(c).key);
       REQUIRE(!f[6 + c].empty());
