@@ -4,8 +4,8 @@
 set -euo pipefail
 
 PACKAGES=(
-  # toolchain and build
-  g++ make cmake pkg-config git
+  # toolchain and build (clang + libclang-rt-14-dev: the libFuzzer targets, tests/fuzz)
+  g++ make cmake pkg-config git clang libclang-rt-14-dev
   # libraries (Eigen fixed-size only, tests, benchmarks, scenario files, CLI, IPOPT for tests)
   libeigen3-dev catch2 libbenchmark-dev libtomlplusplus-dev libcli11-dev coinor-libipopt-dev
   # vehicle target: Cortex-M7 cross compiler, newlib, and the emulator for the self-test

@@ -2,8 +2,10 @@
 # Builds and runs every test: host (double, including the IPOPT cross-check of the solver),
 # host (float), the Cortex-M7 image (symbol check for allocators + self-test under qemu), and
 # the multi-process SIL over real SocketCAN (vcan0) inside a qemu VM booting Debian's stock
-# kernel (this machine's kernel has no CAN; scripts/vcan_vm/). Ends with one
-# "N passed, N failed" line. AUV_SKIP_VM=1 skips the VM (e.g. where qemu cannot run).
+# kernel (this machine's kernel has no CAN; scripts/vcan_vm/), the unit tests again under
+# ASan + UBSan (host-asan), and every libFuzzer target for AUV_FUZZ_SECONDS (default 20) each
+# (host-fuzz, tests/fuzz/run.sh). Ends with one "N passed, N failed" line. AUV_SKIP_VM=1 skips
+# the VM (e.g. where qemu cannot run).
 set -uo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/bootstrap.sh || exit 1
@@ -11,7 +13,7 @@ bash scripts/bootstrap.sh || exit 1
 passed=0
 failed=0
 status=0
-for preset in host host-float cortex-m7; do
+for preset in host host-float cortex-m7 host-asan; do
   echo "== ${preset}: configure and build"
   if ! cmake --preset "$preset" > "build-${preset}.log" 2>&1 || \
      ! cmake --build --preset "$preset" >> "build-${preset}.log" 2>&1; then
@@ -47,6 +49,21 @@ if [ "${AUV_SKIP_VM:-0}" != "1" ]; then
     failed=$((failed + 1))
     status=1
   fi
+fi
+echo "== host-fuzz: libFuzzer targets, ${AUV_FUZZ_SECONDS:-20} s each"
+if cmake --preset host-fuzz > build-host-fuzz.log 2>&1 && \
+   cmake --build --preset host-fuzz >> build-host-fuzz.log 2>&1; then
+  rm -f build-host-fuzz.log
+  fuzz_out=$(bash tests/fuzz/run.sh build/host-fuzz "${AUV_FUZZ_SECONDS:-20}")
+  [ $? -eq 0 ] || status=1
+  echo "$fuzz_out"
+  passed=$((passed + $(echo "$fuzz_out" | grep -c "^fuzz .*, 0 findings$")))
+  failed=$((failed + $(echo "$fuzz_out" | grep "^fuzz " | grep -vc ", 0 findings$")))
+else
+  tail -50 build-host-fuzz.log
+  echo "== host-fuzz: BUILD FAILED"
+  status=1
+  failed=$((failed + 1))
 fi
 echo "${passed} passed, ${failed} failed"
 exit $status

@@ -19,12 +19,12 @@ set(AUV_TEST_LIBS_test_reference auv_core)
 set(AUV_TEST_LIBS_test_virtual_laws auv_core)
 set(AUV_TEST_LIBS_test_hal auv_hal_linux)
 set(AUV_TEST_LIBS_test_protocol auv_dbc)
-foreach(t astasmc closed_loop compare conventional_dlmpc dlmpc harder_sea heap_guard observer
+foreach(t astasmc cli closed_loop compare conventional_dlmpc dlmpc harder_sea heap_guard observer
           paper_config plant scenario)
   set(AUV_TEST_LIBS_test_${t} auv_sim)
 endforeach()
 # Tests that run the auv_sil executable.
-set(AUV_TESTS_USING_SIL_EXE test_observer test_scenario)
+set(AUV_TESTS_USING_SIL_EXE test_cli test_observer test_scenario)
 
 # One executable per unit-test file (tests/unit/test_<area>.cpp), so areas stay independent.
 file(GLOB AUV_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_*.cpp)

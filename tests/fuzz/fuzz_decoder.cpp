@@ -1,9 +1,6 @@
 // libFuzzer target: arbitrary byte strings cut into CAN frames, fed to the protocol decoder.
-// Finds reads past a frame, trusted length fields and crashes (with ASan/UBSan).
-//   clang++-14 -std=c++17 -g -O1 -fsanitize=fuzzer,address,undefined -I. -isystem
-//   /usr/include/eigen3 \
-//     tests/fuzz/fuzz_decoder.cpp firmware/protocol/*.cpp -o build/fuzz_decoder
-//   build/fuzz_decoder -max_total_time=60
+// Finds reads past a frame, trusted length fields and crashes (with ASan/UBSan). Built by
+// CMake with -DAUV_BUILD_FUZZ=ON (tests/fuzz/CMakeLists.txt); run by tests/fuzz/run.sh.
 // Input format: per frame 1 byte id selector, 1 byte flags/length, then that many data bytes.
 #include <cstddef>
 #include <cstdint>

@@ -1,0 +1,22 @@
+# libFuzzer targets (clang only): configure with the host-fuzz preset, which instruments every
+# library for coverage and builds with ASan + UBSan; run with tests/fuzz/run.sh. Seed corpora
+# are in tests/fuzz/corpus/<target>/.
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "AUV_BUILD_FUZZ needs clang and libFuzzer: cmake --preset host-fuzz")
+endif()
+
+set(AUV_FUZZ_TARGETS decoder reassembly vehicle_app candump scenario)
+set(AUV_FUZZ_LIBS_decoder auv_core)
+set(AUV_FUZZ_LIBS_reassembly auv_core)
+set(AUV_FUZZ_LIBS_vehicle_app auv_can_host)
+set(AUV_FUZZ_LIBS_candump auv_can_host)
+set(AUV_FUZZ_LIBS_scenario auv_sim)
+foreach(t ${AUV_FUZZ_TARGETS})
+  add_executable(fuzz_${t} fuzz_${t}.cpp)
+  target_link_libraries(fuzz_${t} PRIVATE ${AUV_FUZZ_LIBS_${t}})
+  target_compile_options(fuzz_${t} PRIVATE -Wall -Wextra -Werror)
+  target_compile_definitions(fuzz_${t} PRIVATE AUV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
+endforeach()
+list(TRANSFORM AUV_FUZZ_TARGETS PREPEND fuzz_ OUTPUT_VARIABLE AUV_FUZZ_EXES)
+add_custom_target(fuzz DEPENDS ${AUV_FUZZ_EXES})
