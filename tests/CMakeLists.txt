@@ -16,6 +16,8 @@ foreach(src ${AUV_UNIT_TESTS})
   target_link_libraries(${name} PRIVATE auv_sim auv_no_heap Catch2::Catch2WithMain)
   # CAN protocol, HAL and the CAN SIL (issue 6).
   target_link_libraries(${name} PRIVATE auv_can_host)
+  # The Linux vehicle loop's pieces and the configuration file reader.
+  target_link_libraries(${name} PRIVATE auv_linux_rt)
   target_compile_options(${name} PRIVATE -Wall -Wextra -Werror)
   target_compile_definitions(${name} PRIVATE
     AUV_SOURCE_DIR="${PROJECT_SOURCE_DIR}" AUV_SIL_EXE="$<TARGET_FILE:auv_sil>")
