@@ -641,9 +641,9 @@ bool finish(Reader& r) {
                      "only with can.mode = \"fd\" (classic CAN has one bit rate: can.bitrate)");
   }
   if (r.cfg.can.mode == can::FrameMode::kFd && r.cfg.can.data_bitrate < r.cfg.can.bitrate) {
-    return r.fail_at(r.data_bitrate_line, "can.data_bitrate",
-                     "expected at least can.bitrate (%u), got %u", r.cfg.can.bitrate,
-                     r.cfg.can.data_bitrate);
+    return r.fail_at(
+        r.data_bitrate_line, "can.data_bitrate", "expected at least can.bitrate (%u), got %u",
+        static_cast<unsigned>(r.cfg.can.bitrate), static_cast<unsigned>(r.cfg.can.data_bitrate));
   }
   r.cfg.app.frame_mode = r.cfg.can.mode;
   // The controller's own checks: each is covered by a field check above, so this only fails
@@ -697,9 +697,10 @@ bool can_link_command(const CanSettings& can, char* buffer, std::size_t size) {
   const int n =
       can.mode == can::FrameMode::kFd
           ? std::snprintf(buffer, size, "ip link set %s up type can bitrate %u dbitrate %u fd on",
-                          can.interface, can.bitrate, can.data_bitrate)
+                          can.interface, static_cast<unsigned>(can.bitrate),
+                          static_cast<unsigned>(can.data_bitrate))
           : std::snprintf(buffer, size, "ip link set %s up type can bitrate %u", can.interface,
-                          can.bitrate);
+                          static_cast<unsigned>(can.bitrate));
   return n > 0 && static_cast<std::size_t>(n) < size;
 }
 
