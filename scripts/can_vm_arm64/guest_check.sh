@@ -1,0 +1,98 @@
+#!/bin/sh
+# Runs inside the emulated arm64 vehicle computer (scripts/can_vm_arm64/run.sh), busybox sh:
+#   1. brings can0 and can1 (two SJA1000 controllers on kvaser_pci boards, one qemu CAN bus)
+#      up with `ip link set canN type can bitrate 1000000` and prints the bit timing the
+#      driver reports;
+#   2. sends frames can0 -> can1 and can1 -> can0 with cangen and counts them with candump and
+#      the drivers' tx/rx counters, on both sides;
+#   3. installs the arm64 auv-fw package with dpkg -i and runs auv_fw --help;
+#   4. runs the installed auv_fw on can0 (classic CAN) for a few seconds, counts its frames on
+#      can1, and stops it with SIGTERM (it must exit 0).
+# Prints "CAN VM CHECK: PASS" or "... FAIL" and exits 0 / 1.
+n=200
+fail=0
+# Debian's static busybox runs its own applets before PATH (ip, dpkg are applets there): the
+# real tools by their paths.
+ip() { /bin/ip "$@"; }
+dpkg() { /usr/bin/dpkg "$@"; }
+dpkg_query() { /usr/bin/dpkg-query "$@"; }
+say() { echo "can_vm_arm64: $*"; }
+bad() { echo "can_vm_arm64: FAIL: $*"; fail=1; }
+
+for i in 0 1; do
+  dev=can$i
+  [ -d /sys/class/net/$dev ] || { bad "$dev missing (kvaser_pci not probed)"; continue; }
+  ip link set $dev type can bitrate 1000000 || bad "ip link set $dev type can bitrate 1000000"
+  ip link set $dev up || bad "ip link set $dev up"
+  timing=$(ip -details link show $dev | grep -o 'bitrate [0-9]* sample-point [0-9.]*' | head -1)
+  state=$(ip -details link show $dev | grep -o 'state [A-Z-]*' | tail -1)
+  drv=$(basename "$(readlink /sys/class/net/$dev/device/driver)")
+  say "$dev up: $timing, $state, driver $drv ($(cat /sys/class/net/$dev/mtu)-byte MTU: classic CAN)"
+done
+
+# Frames through the real driver, both directions.
+transfer() {
+  from=$1; to=$2; id=$3
+  tx0=$(cat /sys/class/net/$from/statistics/tx_packets)
+  rx0=$(cat /sys/class/net/$to/statistics/rx_packets)
+  candump -n $n $to >/tmp/rx_$to.log &
+  dump=$!
+  sleep 1  # candump's socket is bound before the first frame goes out
+  cangen $from -n $n -g 1 -I $id -L 8 -D i || bad "cangen $from"
+  i=0
+  while kill -0 $dump 2>/dev/null && [ $i -lt 100 ]; do sleep 0.1; i=$((i + 1)); done
+  kill $dump 2>/dev/null
+  got=$(grep -c " $id " /tmp/rx_$to.log)
+  tx=$(($(cat /sys/class/net/$from/statistics/tx_packets) - tx0))
+  rx=$(($(cat /sys/class/net/$to/statistics/rx_packets) - rx0))
+  say "$from -> $to: cangen sent $n frames (id $id), $from tx_packets +$tx; candump on $to counted $got, $to rx_packets +$rx"
+  [ "$got" -eq $n ] && [ "$tx" -eq $n ] && [ "$rx" -eq $n ] || bad "$from -> $to: counts differ"
+  first=$(head -1 /tmp/rx_$to.log | tr -s ' ')
+  last=$(tail -1 /tmp/rx_$to.log | tr -s ' ')
+  say "$to first:$first  last:$last"
+}
+transfer can0 can1 123
+transfer can1 can0 321
+
+# The package, installed by dpkg on the vehicle computer.
+if dpkg -i /auv-fw.deb >/tmp/dpkg.log 2>&1; then
+  say "dpkg -i auv-fw.deb: $(dpkg_query -W -f='${Package} ${Version} ${Architecture}: ${Status}' auv-fw)"
+  say "conffiles: $(dpkg_query -s auv-fw | sed -n '/^Conffiles:/{n;p}' | tr -s ' ')"
+else
+  cat /tmp/dpkg.log
+  bad "dpkg -i auv-fw.deb"
+fi
+if help=$(/usr/bin/auv_fw --help 2>&1); then
+  say "auv_fw --help: $(echo "$help" | head -1)"
+else
+  bad "auv_fw --help"
+fi
+
+# The installed controller on the real driver: classic CAN on can0, frames counted on can1.
+if [ -x /usr/bin/auv_fw ]; then
+  if echo "$help" | grep -q -- '--config'; then
+    sed -e 's/^mode = "fd"/mode = "classic"/' -e '/^data_bitrate/d' /etc/auv-fw/vehicle.toml >/tmp/vm.toml
+    set -- --config /tmp/vm.toml
+  else
+    set -- --scenario /paper.toml --vehicle 1 --bus socketcan:can0 --classic
+  fi
+  rx0=$(cat /sys/class/net/can1/statistics/rx_packets)
+  candump can1 >/tmp/fw_frames.log &
+  dump=$!
+  sleep 1
+  /usr/bin/auv_fw "$@" >/tmp/fw.log 2>&1 &
+  fw=$!
+  sleep 4
+  kill -TERM $fw
+  wait $fw
+  rc=$?
+  kill $dump 2>/dev/null
+  frames=$(wc -l </tmp/fw_frames.log)
+  say "auv_fw $* on can0 for 4 s: $frames frames on can1 (rx_packets +$(($(cat /sys/class/net/can1/statistics/rx_packets) - rx0))); SIGTERM -> exit $rc"
+  sed 's/^/can_vm_arm64:   auv_fw: /' /tmp/fw.log | tail -3
+  [ "$rc" -eq 0 ] || bad "auv_fw did not exit 0 on SIGTERM"
+  [ "$frames" -gt 0 ] || bad "no frames from auv_fw on the bus"
+fi
+
+if [ $fail -eq 0 ]; then echo "CAN VM CHECK: PASS"; else echo "CAN VM CHECK: FAIL"; fi
+exit $fail

@@ -1,0 +1,173 @@
+#!/bin/bash
+# An emulated arm64 vehicle computer with real CAN controllers: boots Debian's stock arm64
+# kernel under qemu-system-aarch64 -M virt (software emulation, one CPU, no network) with two
+# Kvaser PCI boards (SJA1000 controllers) on one qemu can-bus, so that frames go through the
+# kernel's sja1000/kvaser_pci driver, configured with `ip link set canN type can bitrate ...`
+# (not vcan). The initramfs holds busybox, iproute2 and can-utils for arm64 (with their
+# libraries), dpkg for arm64, and the arm64 auv-fw package, which the guest installs with
+# `dpkg -i` before running guest_check.sh. Exit status: guest_check.sh's.
+#
+#   scripts/can_vm_arm64/run.sh [--workdir DIR] [--timeout S] DEB
+#   e.g. scripts/can_vm_arm64/run.sh build/deb/auv-fw_0.1.0_arm64.deb
+#
+# Only Debian packages: the arm64 ones are fetched with apt-get download (needs the arm64
+# architecture in apt: scripts/bootstrap.sh adds it) and extracted with dpkg-deb, never
+# installed on this machine; qemu-system-arm provides qemu-system-aarch64; glibc comes from the
+# cross toolchain's sysroot (libc6-arm64-cross).
+set -euo pipefail
+
+here=$(cd "$(dirname "$0")" && pwd)
+repo=$(cd "$here/../.." && pwd)
+workdir=${AUV_VM_DIR:-$repo/build/can_vm_arm64}
+timeout_s=600
+while [[ $# -gt 0 ]]; do
+  case $1 in
+    --workdir) workdir=$2; shift 2 ;;
+    --timeout) timeout_s=$2; shift 2 ;;
+    *) break ;;
+  esac
+done
+deb=${1:?usage: $0 [--workdir DIR] [--timeout S] AUV_FW_ARM64_DEB}
+[[ -f $deb ]] || { echo "error: $deb not found (packaging/build_deb.sh build/linux-arm64 arm64)" >&2; exit 2; }
+[[ $(dpkg-deb -f "$deb" Architecture) == arm64 ]] || { echo "error: $deb is not an arm64 package" >&2; exit 2; }
+for tool in qemu-system-aarch64 dpkg-deb cpio apt-get modinfo gzip; do
+  command -v "$tool" >/dev/null ||
+    { echo "error: $tool not found (apt-get install qemu-system-arm cpio kmod)" >&2; exit 2; }
+done
+sysroot=/usr/aarch64-linux-gnu/lib
+[[ -f $sysroot/libc.so.6 ]] || { echo "error: no arm64 glibc in $sysroot (apt-get install g++-aarch64-linux-gnu)" >&2; exit 2; }
+mkdir -p "$workdir/debs"
+
+# 1. The arm64 packages: the kernel linux-image-arm64 points to, busybox, iproute2, can-utils,
+#    dpkg, and the libraries they link.
+kernel_pkg() { apt-cache depends linux-image-arm64:arm64 2>/dev/null | awk '/Depends: linux-image-[0-9]/{sub(":arm64","",$2); print $2; exit}'; }
+pkg=$(kernel_pkg)
+if [[ -z $pkg ]]; then
+  if ! dpkg --print-foreign-architectures | grep -qx arm64; then dpkg --add-architecture arm64 || true; fi
+  apt-get update -qq >/dev/null 2>&1 || true
+  pkg=$(kernel_pkg)
+fi
+if [[ -z $pkg ]]; then
+  cached=$(ls "$workdir"/debs/linux-image-*-arm64_*.deb 2>/dev/null | head -1 || true)
+  [[ -n $cached ]] && pkg=$(basename "$cached" | sed 's/_.*//')
+fi
+[[ -n $pkg ]] || { echo "error: apt-cache knows no linux-image-arm64:arm64 (dpkg --add-architecture arm64; apt-get update)" >&2; exit 2; }
+kver=${pkg#linux-image-}
+userland=(busybox-static iproute2 can-utils dpkg libbpf1 libbsd0 libmd0 libcap2 libelf1 zlib1g
+          libzstd1 libmnl0 libbz2-1.0 liblzma5 libselinux1 libpcre2-8-0 tar libacl1)
+fetch() {
+  local p=$1
+  if ! ls "$workdir/debs/${p}"_*_arm64.deb >/dev/null 2>&1; then
+    (cd "$workdir/debs" && apt-get download "$p:arm64" >/dev/null 2>&1) ||
+      { echo "error: apt-get download $p:arm64 failed" >&2; exit 2; }
+  fi
+  ls "$workdir/debs/${p}"_*_arm64.deb | head -1
+}
+kdir=$workdir/$pkg
+if [[ ! -f $kdir/.extracted ]]; then
+  rm -rf "$kdir"
+  dpkg-deb -x "$(fetch "$pkg")" "$kdir"
+  touch "$kdir/.extracted"
+fi
+vmlinuz=$kdir/boot/vmlinuz-$kver
+moddir=$kdir/lib/modules/$kver
+[[ -f $vmlinuz && -d $moddir ]] || { echo "error: $pkg has no vmlinuz/modules" >&2; exit 2; }
+
+root=$workdir/initramfs
+rm -rf "$root"
+mkdir -p "$root"/{bin,sbin,proc,sys,dev,tmp,run,lib/modules,var/lib/dpkg/info,var/lib/dpkg/updates,etc}
+for p in "${userland[@]}"; do dpkg-deb -x "$(fetch "$p")" "$root"; done
+# busybox-static ships bin/busybox; it is also the /bin/sh that maintainer scripts run with.
+[[ -e $root/bin/sh ]] || ln -s busybox "$root/bin/sh"
+cp -a "$sysroot"/ld-linux-aarch64.so.1 "$sysroot"/libc.so.6 "$sysroot"/libm.so.6 \
+  "$sysroot"/libresolv.so.2 "$root/lib/"
+rm -rf "$root/usr/share/doc" "$root/usr/share/man" "$root/usr/share/locale" "$root/usr/lib/aarch64-linux-gnu/tc"
+
+# 2. Modules and their dependencies (modinfo; dependencies first), unpacked for busybox insmod.
+declare -A seen=()
+order=()
+find_module() { find "$moddir/kernel" -name "$1.ko" -o -name "$1.ko.xz" -o -name "$1.ko.zst" -o -name "$1.ko.gz" | head -1; }
+add_module() {
+  local name=$1 path deps d
+  [[ -n ${seen[$name]:-} ]] && return
+  seen[$name]=1
+  path=$(find_module "$name")
+  [[ -n $path ]] || { echo "error: module $name not in $pkg" >&2; exit 2; }
+  deps=$(modinfo -F depends "$path" | tr ',' ' ')
+  for d in $deps; do add_module "$d"; done
+  order+=("$path")
+}
+for m in can can-raw can-dev sja1000 kvaser_pci; do add_module "$m"; done
+: >"$root/modules.order"
+for path in "${order[@]}"; do
+  base=$(basename "$path")
+  case $base in
+    *.ko.xz) xz -dc "$path" >"$root/lib/modules/${base%.xz}"; base=${base%.xz} ;;
+    *.ko.zst) zstd -qdc "$path" >"$root/lib/modules/${base%.zst}"; base=${base%.zst} ;;
+    *.ko.gz) gzip -dc "$path" >"$root/lib/modules/${base%.gz}"; base=${base%.gz} ;;
+    *) cp "$path" "$root/lib/modules/$base" ;;
+  esac
+  echo "$base" >>"$root/modules.order"
+done
+
+# 3. The package to install, the check to run, and dpkg's database with libc6 (which the
+#    initramfs carries from the cross sysroot) marked installed.
+cp "$deb" "$root/auv-fw.deb"
+cp "$here/guest_check.sh" "$root/guest_check.sh"
+# A scenario for the vehicle program's parameter upload, while its command line still takes one.
+if [[ -f $repo/sim_host/scenarios/paper.toml ]]; then cp "$repo/sim_host/scenarios/paper.toml" "$root/"; fi
+cat >"$root/var/lib/dpkg/status" <<STATUS
+Package: libc6
+Status: install ok installed
+Priority: optional
+Section: libs
+Maintainer: initramfs
+Architecture: arm64
+Multi-Arch: same
+Version: $(dpkg-query -W -f='${Version}' libc6-arm64-cross 2>/dev/null || echo 2.36-9)
+Description: GNU C Library (from the cross toolchain's sysroot)
+
+STATUS
+: >"$root/var/lib/dpkg/info/libc6:arm64.list"
+: >"$root/var/lib/dpkg/available"
+echo arm64 >"$root/var/lib/dpkg/arch"
+# dpkg insists that these exist; nothing in the package needs them.
+for stub in ldconfig start-stop-daemon; do printf '#!/bin/sh\nexit 0\n' >"$root/sbin/$stub"; chmod +x "$root/sbin/$stub"; done
+
+cat >"$root/init" <<'INIT'
+#!/bin/busybox sh
+# busybox's applets last on PATH: iproute2's ip (CAN bit timing) and dpkg's tools go first.
+mkdir -p /busybox
+/bin/busybox --install -s /busybox
+export PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin:/busybox
+export LD_LIBRARY_PATH=/lib/aarch64-linux-gnu:/usr/lib/aarch64-linux-gnu:/lib
+mount -t proc proc /proc
+mount -t sysfs sys /sys
+mount -t devtmpfs dev /dev
+mount -t tmpfs tmp /tmp
+for m in $(cat /modules.order); do
+  insmod /lib/modules/$m || echo "can_vm_arm64: insmod $m failed"
+done
+ip link set lo up
+sh /guest_check.sh
+rc=$?
+echo "CAN_VM_EXIT=$rc"
+sync
+poweroff -f
+INIT
+chmod +x "$root/init"
+(cd "$root" && find . | cpio -o -H newc --quiet | gzip -1) >"$workdir/initramfs.gz"
+
+# 4. Boot: two Kvaser PCI boards (one SJA1000 channel each) on one emulated CAN bus.
+log=$workdir/console.log
+start=$(date +%s)
+timeout "$timeout_s" qemu-system-aarch64 -M virt -cpu cortex-a57 -m 768 -smp 1 -nographic \
+  -no-reboot -nic none -kernel "$vmlinuz" -initrd "$workdir/initramfs.gz" \
+  -append "console=ttyAMA0 quiet loglevel=3 panic=-1" \
+  -object can-bus,id=canbus0 \
+  -device kvaser_pci,canbus=canbus0 -device kvaser_pci,canbus=canbus0 \
+  </dev/null 2>&1 | tee "$log" || true
+echo "can_vm_arm64: $(($(date +%s) - start)) s from boot to power-off ($pkg)"
+rc=$(tr -d '\r' <"$log" | sed -n 's/^CAN_VM_EXIT=\([0-9]*\).*/\1/p' | tail -1)
+[[ -n $rc ]] || { echo "error: the VM did not report an exit status (see $log)" >&2; exit 98; }
+exit "$rc"
