@@ -14,7 +14,21 @@ PACKAGES=(
   can-utils qemu-system-x86 busybox-static cpio kmod
   # figures
   python3 python3-matplotlib python3-numpy
+  # arm64 vehicle computer: cross compiler, user-mode emulation for its tests, package checks
+  # (qemu-system-arm also provides qemu-system-aarch64 for the emulated vehicle computer)
+  g++-aarch64-linux-gnu qemu-user lintian
 )
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+# The emulated arm64 vehicle computer (scripts/can_vm_arm64) fetches arm64 packages with
+# apt-get download (nothing arm64 is installed here): apt must know the architecture.
+need_update=0
+if ! dpkg --print-foreign-architectures | grep -qx arm64; then
+  echo "bootstrap: adding the arm64 architecture to apt (for apt-get download)" >&2
+  $SUDO dpkg --add-architecture arm64
+  need_update=1
+fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do
@@ -24,12 +38,11 @@ for p in "${PACKAGES[@]}"; do
 done
 
 if [ ${#missing[@]} -eq 0 ]; then
+  if [ "$need_update" -eq 1 ]; then $SUDO apt-get update -qq; fi
   exit 0
 fi
 
 echo "bootstrap: installing ${missing[*]}" >&2
-SUDO=""
-if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
 export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update -qq
 $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >&2

@@ -2,7 +2,9 @@
 # Builds and runs every test: host (double, including the IPOPT cross-check of the solver),
 # host (float), the Cortex-M7 image (symbol check for allocators + self-test under qemu), and
 # the multi-process SIL over real SocketCAN (vcan0) inside a qemu VM booting Debian's stock
-# kernel (this machine's kernel has no CAN; scripts/vcan_vm/). Ends with one
+# kernel (this machine's kernel has no CAN; scripts/vcan_vm/); the arm64 cross build (core
+# tests under qemu-aarch64), the amd64/arm64 .deb checks and the emulated arm64 vehicle
+# computer with real CAN drivers (scripts/can_vm_arm64/). Ends with one
 # "N passed, N failed" line. AUV_SKIP_VM=1 skips the VM (e.g. where qemu cannot run).
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -11,7 +13,7 @@ bash scripts/bootstrap.sh || exit 1
 passed=0
 failed=0
 status=0
-for preset in host host-float cortex-m7; do
+for preset in host host-float cortex-m7 linux-arm64; do
   echo "== ${preset}: configure and build"
   if ! cmake --preset "$preset" > "build-${preset}.log" 2>&1 || \
      ! cmake --build --preset "$preset" >> "build-${preset}.log" 2>&1; then
@@ -44,6 +46,19 @@ if [ "${AUV_SKIP_VM:-0}" != "1" ]; then
   else
     tail -40 build-vm.log
     echo "== vcan0 VM check FAILED"
+    failed=$((failed + 1))
+    status=1
+  fi
+fi
+if [ "${AUV_SKIP_VM:-0}" != "1" ]; then
+  echo "== packages (amd64, arm64) and the emulated arm64 vehicle computer (real CAN driver)"
+  if bash scripts/can_vm_arm64/ci.sh > build-arm64-vm.log 2>&1; then
+    grep -E "^check_deb|^can_vm_arm64:|CAN VM CHECK" build-arm64-vm.log || true
+    rm -f build-arm64-vm.log
+    passed=$((passed + 1))
+  else
+    tail -40 build-arm64-vm.log
+    echo "== packages / arm64 vehicle computer FAILED"
     failed=$((failed + 1))
     status=1
   fi
