@@ -11,4 +11,12 @@ for arch in amd64 arm64; do
   deb=$(bash packaging/build_deb.sh "$build" "$arch" "$out")
   bash packaging/check_deb.sh "$deb"
 done
-bash scripts/can_vm_arm64/run.sh "$out/auv-fw_$(sed -n 's/^project([^ ]* VERSION \([0-9.]*\).*/\1/p' CMakeLists.txt)_arm64.deb"
+version=$(sed -n 's/^project([^ ]* VERSION \([0-9.]*\).*/\1/p' CMakeLists.txt)
+# AUV_VM_CLOSED_LOOP=1 adds the closed loop (simulator on can1, 4 x auv_fw on can0) checked
+# against the in-process SIL; off in CI until it passes (docs/log/2026-12-16-arm64-can-vm.md).
+sim=()
+if [[ ${AUV_VM_CLOSED_LOOP:-0} == 1 ]]; then
+  cmake --build --preset linux-arm64 --target auv_can_sil >/dev/null
+  sim=(--timeout 900 --sim build/linux-arm64/sim_host/can_sil/auv_can_sil)
+fi
+bash scripts/can_vm_arm64/run.sh "${sim[@]}" "$out/auv-fw_${version}_arm64.deb"

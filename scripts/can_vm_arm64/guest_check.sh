@@ -94,5 +94,25 @@ if [ -x /usr/bin/auv_fw ]; then
   [ "$frames" -gt 0 ] || bad "no frames from auv_fw on the bus"
 fi
 
+# The closed loop through the real driver, when the simulator was put in the initramfs
+# (run.sh --sim): the simulator on can1, one installed auv_fw per vehicle on can0 (lockstep,
+# classic CAN), compared with the in-process SIL bit for bit.
+if [ -x /auv_can_sil ] && echo "$help" | grep -q -- '--scenario'; then
+  for v in 1 2 3 4; do
+    /usr/bin/auv_fw --scenario /paper.toml --vehicle $v --bus socketcan:can0 --classic \
+      --lockstep --idle-exit 60 >/tmp/fw$v.log 2>&1 &
+  done
+  t0=$(date +%s)
+  /auv_can_sil -s /paper.toml --duration "${AUV_VM_DURATION:-10}" --bus socketcan:can1 --classic \
+    --check-equivalence >/tmp/sil.log 2>&1
+  rc=$?
+  wait
+  say "closed loop, simulator on can1 and 4 x auv_fw on can0 (classic CAN, 1 Mbit/s), $(($(date +%s) - t0)) s: auv_can_sil exit $rc"
+  grep -E "equivalence" /tmp/sil.log | sed 's/^/can_vm_arm64:   /'
+  for v in 1 2 3 4; do sed 's/^/can_vm_arm64:   /' /tmp/fw$v.log | tail -1; done
+  say "frames: can0 tx_packets=$(cat /sys/class/net/can0/statistics/tx_packets) rx_packets=$(cat /sys/class/net/can0/statistics/rx_packets), can1 tx_packets=$(cat /sys/class/net/can1/statistics/tx_packets) rx_packets=$(cat /sys/class/net/can1/statistics/rx_packets)"
+  grep -q 'equivalence: identical' /tmp/sil.log || { tail -5 /tmp/sil.log; bad "closed loop not identical to the in-process SIL"; }
+fi
+
 if [ $fail -eq 0 ]; then echo "CAN VM CHECK: PASS"; else echo "CAN VM CHECK: FAIL"; fi
 exit $fail

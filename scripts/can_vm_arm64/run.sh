@@ -7,7 +7,9 @@
 # libraries), dpkg for arm64, and the arm64 auv-fw package, which the guest installs with
 # `dpkg -i` before running guest_check.sh. Exit status: guest_check.sh's.
 #
-#   scripts/can_vm_arm64/run.sh [--workdir DIR] [--timeout S] DEB
+#   scripts/can_vm_arm64/run.sh [--workdir DIR] [--timeout S] [--sim AUV_CAN_SIL] DEB
+# With --sim (an arm64 auv_can_sil), the guest also runs the closed loop: the simulator on can1,
+# one installed auv_fw per vehicle on can0, checked against the in-process SIL.
 #   e.g. scripts/can_vm_arm64/run.sh build/deb/auv-fw_0.1.0_arm64.deb
 #
 # Only Debian packages: the arm64 ones are fetched with apt-get download (needs the arm64
@@ -20,8 +22,10 @@ here=$(cd "$(dirname "$0")" && pwd)
 repo=$(cd "$here/../.." && pwd)
 workdir=${AUV_VM_DIR:-$repo/build/can_vm_arm64}
 timeout_s=600
+sim=""
 while [[ $# -gt 0 ]]; do
   case $1 in
+    --sim) sim=$2; shift 2 ;;
     --workdir) workdir=$2; shift 2 ;;
     --timeout) timeout_s=$2; shift 2 ;;
     *) break ;;
@@ -113,6 +117,7 @@ done
 # 3. The package to install, the check to run, and dpkg's database with libc6 (which the
 #    initramfs carries from the cross sysroot) marked installed.
 cp "$deb" "$root/auv-fw.deb"
+if [[ -n $sim ]]; then install -m 0755 "$sim" "$root/auv_can_sil"; fi
 cp "$here/guest_check.sh" "$root/guest_check.sh"
 # A scenario for the vehicle program's parameter upload, while its command line still takes one.
 if [[ -f $repo/sim_host/scenarios/paper.toml ]]; then cp "$repo/sim_host/scenarios/paper.toml" "$root/"; fi
