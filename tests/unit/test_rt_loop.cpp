@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "firmware/linux/can_interface_check.hpp"
 #include "firmware/linux/config_file.hpp"
 #include "firmware/linux/rt_loop.hpp"
 #include "firmware/linux/sd_notify.hpp"
@@ -300,4 +301,17 @@ TEST_CASE("rt: the configuration file reader names the file for a missing or bad
   REQUIRE(c.vehicle_number == 2);
   REQUIRE(c.app.controller.vehicle_index == 1);
   unlink(path.c_str());
+}
+
+TEST_CASE("rt: a missing or non-CAN interface is refused at start-up with what to do") {
+  char msg[256];
+  config::CanSettings can;
+  std::strcpy(can.interface, "nosuchcan7");
+  REQUIRE_FALSE(config::check_can_interface(can, msg, sizeof msg));
+  REQUIRE(std::string(msg) ==
+          "can.interface: no interface 'nosuchcan7' on this machine (a CAN controller and its "
+          "driver are needed; see ip link)");
+  std::strcpy(can.interface, "lo");  // exists and is up, but is not CAN
+  REQUIRE_FALSE(config::check_can_interface(can, msg, sizeof msg));
+  REQUIRE(std::string(msg) == "can.interface: 'lo' is not a CAN interface");
 }
