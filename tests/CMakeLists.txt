@@ -37,6 +37,8 @@ foreach(src ${AUV_UNIT_TESTS})
     set(libs auv_can_host)
   endif()
   target_link_libraries(${name} PRIVATE ${libs} auv_no_heap Catch2::Catch2WithMain)
+  # The Linux vehicle loop's pieces and the configuration file reader.
+  target_link_libraries(${name} PRIVATE auv_linux_rt)
   target_compile_options(${name} PRIVATE -Wall -Wextra -Werror)
   target_compile_definitions(${name} PRIVATE AUV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   if(NOT DEFINED AUV_TEST_LIBS_${name} OR name IN_LIST AUV_TESTS_USING_SIL_EXE)
