@@ -69,6 +69,9 @@ endif()
 # RAM budget: reported, not yet enforced, until VehicleApp holds one controller and only the
 # configured scheme's workspace (docs/targets.md); pass --enforce-ram to enforce it.
 set(AUV_RAM_ENFORCE "" CACHE STRING "Set to --enforce-ram to fail the target tests on the RAM budget")
+# Instruction budgets and "no double arithmetic in a float step": reported, not yet enforced,
+# until the solver meets them (docs/targets.md); pass --enforce-steps to enforce them.
+set(AUV_STEP_ENFORCE "" CACHE STRING "Set to --enforce-steps to fail the target tests on the instruction budgets")
 
 find_program(AUV_QEMU_ARM qemu-system-arm)
 find_program(AUV_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
@@ -78,10 +81,10 @@ if(AUV_QEMU_ARM AND AUV_PYTHON3 AND AUV_HOST_CC AND AUV_ARM_OBJDUMP)
   foreach(variant auv_baremetal auv_baremetal_caps)
     if(variant STREQUAL auv_baremetal)
       set(test_name baremetal_replay_qemu_mps2_an500)
-      set(extra ${AUV_BUDGET_ARGS} ${AUV_RAM_ENFORCE})
+      set(extra ${AUV_BUDGET_ARGS} ${AUV_RAM_ENFORCE} ${AUV_STEP_ENFORCE})
     else()
       set(test_name baremetal_solver_caps_qemu_mps2_an500)
-      set(extra --caps)
+      set(extra --caps ${AUV_STEP_ENFORCE})
     endif()
     add_test(NAME ${test_name}
       COMMAND ${AUV_PYTHON3} ${AUV_REPORT}
