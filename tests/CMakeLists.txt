@@ -17,7 +17,7 @@ set(AUV_TEST_LIBS_test_angles auv_core)
 set(AUV_TEST_LIBS_test_model auv_core)
 set(AUV_TEST_LIBS_test_reference auv_core)
 set(AUV_TEST_LIBS_test_virtual_laws auv_core)
-set(AUV_TEST_LIBS_test_hal auv_hal_linux)
+set(AUV_TEST_LIBS_test_hal auv_hal_linux auv_canhub_server)
 set(AUV_TEST_LIBS_test_protocol auv_dbc)
 foreach(t astasmc cli closed_loop compare conventional_dlmpc dlmpc harder_sea heap_guard observer
           paper_config plant scenario)
