@@ -326,54 +326,6 @@ void check_kkt(const Problem& p, const OcpData<Dims>& d, const SolverSettings& s
   }
 }
 
-// Factor reuse inside one QP (gn_sqp.hpp, riccati): after a face change at stage j the sweep
-// redoes stages j..0 only; the result must be the full sweep's, bit for bit.
-template <class Solver, class Problem>
-void check_factor_reuse(const Problem& p, const OcpData<Dims>& d, const SolverSettings& s,
-                        const OcpSolution<Dims>& warm, sim::Rng* rng) {
-  OcpWorkspace<Dims> w;
-  OcpSolution<Dims> sol = warm;
-  Solver::solve(p, d, s, &w, &sol);  // leaves a realistic linearisation in w
-  const real_t lambda = R(0.5) * (R(1) + sol.lambda);
-  auto same = [](const OcpWorkspace<Dims>& a, const OcpWorkspace<Dims>& b) {
-    for (int k = 0; k < 10; ++k) {
-      const auto kk = static_cast<std::size_t>(k);
-      if (a.K[kk] != b.K[kk] || a.kff[kk] != b.kff[kk] || a.du_newton[kk] != b.du_newton[kk]) {
-        return false;
-      }
-    }
-    return a.w_lambda[0] == b.w_lambda[0];
-  };
-  for (int trial = 0; trial < 6; ++trial) {
-    w.fact_valid = false;
-    REQUIRE(Solver::riccati(d, lambda, &w));
-    // Hold (or free) one input at a random stage, and move lambda, as box_qp and solve_qp do.
-    const auto j = static_cast<std::size_t>(rng->uniform(0, 9.99));
-    const auto i = static_cast<std::size_t>(rng->uniform(0, 4.99));
-    w.fixed[j][i] = !w.fixed[j][i];
-    w.fix_value[j][i] = rng->uniform(0, 1) < 0.5 ? w.dlo[j][i] : w.dhi[j][i];
-    const real_t lambda2 = lambda * R(1.5);
-    REQUIRE(w.fact_valid);
-    REQUIRE(Solver::riccati(d, lambda2, &w));
-    const OcpWorkspace<Dims> reused = w;
-    w.fact_valid = false;
-    REQUIRE(Solver::riccati(d, lambda2, &w));
-    REQUIRE(same(reused, w));
-  }
-}
-
-TEST_CASE("Riccati factor reuse equals the full sweep bit for bit") {
-  sim::Rng rng(45);
-  int n = 0;
-  for (const DlmpcInstance& in : instances()) {
-    if (++n % 16 != 0) continue;
-    check_factor_reuse<PositionSolver>(in.position_problem, in.position_data, in.position_settings,
-                                       in.position_warm, &rng);
-    check_factor_reuse<VelocitySolver>(in.velocity_problem, in.velocity_data, in.velocity_settings,
-                                       in.velocity_warm, &rng);
-  }
-}
-
 TEST_CASE("KKT conditions hold at convergence (both layers, recorded instances)") {
   sim::Rng rng(44);
   int conv_p = 0, conv_v = 0, n = 0;

@@ -5,7 +5,7 @@
 //        u_lo <= u_k <= u_hi,  u0_lo <= u_0 <= u0_hi,
 //        a^T u_0 <= b  (the Lyapunov constraint on the first input),
 //        x_lo <= x_k <= x_hi  (k = 2..N), x1_lo <= x_1 <= x1_hi
-//        (state boxes by an augmented Lagrangian, see gn_sqp.hpp).
+//        (state boxes by an augmented Lagrangian, see state_box_lagrangian.hpp).
 //
 // l_k and F come from a problem class (static polymorphism, see gn_sqp.hpp for the concept);
 // everything else is data in OcpData. Sizes are template parameters, so the position layer
@@ -77,7 +77,7 @@ struct OcpWorkspace {
   std::array<typename D::X, D::N + 1> qd_t;  // tracking-cost Hessian diagonal at x_k
   std::array<typename D::X, D::N + 1> qg_t;  // tracking-cost gradient at x_k
   // Quadratic model of the current QP piece: tracking cost plus the state-box terms active on
-  // the current state face (see gn_sqp.hpp, set_state_face).
+  // the current state face (state_box_lagrangian.hpp, set_face).
   std::array<typename D::X, D::N + 1> qd;
   std::array<typename D::X, D::N + 1> qg;
   std::array<std::array<bool, D::NX>, D::N + 1> box_hi_on, box_lo_on;  // the state face
@@ -90,16 +90,16 @@ struct OcpWorkspace {
   typename D::XTraj x_trial, dx;
   std::array<typename D::MXX, D::N> A_trial;  // Jacobians of the full-step trial
   std::array<typename D::MXU, D::N> B_trial;
-  std::array<std::array<bool, D::NU>, D::N> fixed;
-  // Riccati factors kept between the factorisations of one QP (gn_sqp.hpp, riccati): a stage
+  std::array<std::array<bool, D::NU>, D::N> fixed;  // the input face: inputs held
+  // Riccati factors kept between the factorisations of one QP (masked_riccati.hpp): a stage
   // whose face and all later stages' faces are unchanged keeps its K, kff and value function.
   std::array<typename D::MXX, D::N - 1> P_fact;  // value-function Hessian P_k at index k - 1
   std::array<typename D::X, D::N - 1> p_fact;    // value-function gradient p_k at index k - 1
   std::array<std::array<std::uint8_t, D::NU>, D::N> face_fact;  // input face each stage was
-                                                                // factorised on (gn_sqp.hpp)
+                                                                // factorised on
   int face_top = -1;        // highest stage whose state face changed since the last factorisation
   bool fact_valid = false;  // the kept factors belong to the current QP data
-  real_t mu = 0;  // Levenberg-Marquardt damping added to the input Hessian (see gn_sqp.hpp)
+  real_t damping = 0;       // Levenberg-Marquardt damping added to the input Hessian (gn_sqp.hpp)
 };
 
 }  // namespace auv
