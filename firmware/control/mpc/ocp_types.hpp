@@ -67,7 +67,10 @@ struct OcpSolution {
 };
 
 // Everything a solve needs besides the settings, data and solution: linearisation, Riccati
-// factors and QP iterates. Its size is the solver's static memory.
+// factors and QP iterates. Its size is the solver's static memory. The face bookkeeping (the
+// flags below) is read before a solve writes it (set_face compares the new state face with the
+// last one), so it has a defined initial state however the workspace is created: "no state-box
+// term active, nothing held, no factors kept". The numeric arrays are always written first.
 template <class D>
 struct OcpWorkspace {
   std::array<typename D::MXX, D::N> A;
@@ -80,7 +83,7 @@ struct OcpWorkspace {
   // the current state face (state_box_lagrangian.hpp, set_face).
   std::array<typename D::X, D::N + 1> qd;
   std::array<typename D::X, D::N + 1> qg;
-  std::array<std::array<bool, D::NX>, D::N + 1> box_hi_on, box_lo_on;  // the state face
+  std::array<std::array<bool, D::NX>, D::N + 1> box_hi_on{}, box_lo_on{};  // the state face
   const typename D::XTraj* xbar = nullptr;  // linearisation point (states of the iterate)
   const StateMultipliers<D>* y = nullptr;   // state-box multipliers of the iterate
   real_t rho = 0;                           // augmented-Lagrangian penalty parameter
@@ -90,13 +93,13 @@ struct OcpWorkspace {
   typename D::XTraj x_trial, dx;
   std::array<typename D::MXX, D::N> A_trial;  // Jacobians of the full-step trial
   std::array<typename D::MXU, D::N> B_trial;
-  std::array<std::array<bool, D::NU>, D::N> fixed;  // the input face: inputs held
+  std::array<std::array<bool, D::NU>, D::N> fixed{};  // the input face: inputs held
   // Riccati factors kept between the factorisations of one QP (masked_riccati.hpp): a stage
   // whose face and all later stages' faces are unchanged keeps its K, kff and value function.
   std::array<typename D::MXX, D::N - 1> P_fact;  // value-function Hessian P_k at index k - 1
   std::array<typename D::X, D::N - 1> p_fact;    // value-function gradient p_k at index k - 1
-  std::array<std::array<std::uint8_t, D::NU>, D::N> face_fact;  // input face each stage was
-                                                                // factorised on
+  std::array<std::array<std::uint8_t, D::NU>, D::N> face_fact{};  // input face each stage was
+                                                                  // factorised on
   int face_top = -1;        // highest stage whose state face changed since the last factorisation
   bool fact_valid = false;  // the kept factors belong to the current QP data
   real_t damping = 0;       // Levenberg-Marquardt damping added to the input Hessian (gn_sqp.hpp)
