@@ -7,7 +7,8 @@
 # kernel (this machine's kernel has no CAN; scripts/vcan_vm/); the arm64 cross build (core
 # tests under qemu-aarch64), the amd64/arm64 .deb checks and the emulated arm64 vehicle
 # computer with real CAN drivers (scripts/can_vm_arm64/); the unit tests again under
-# ASan + UBSan (host-asan), and every libFuzzer target for AUV_FUZZ_SECONDS (default 20) each
+# ASan + UBSan (host-asan: the core, protocol, app, HAL, configuration and solver-part tests;
+# the long closed-loop SIL tests run in the optimised presets), and every libFuzzer target for AUV_FUZZ_SECONDS (default 20) each
 # (host-fuzz, tests/fuzz/run.sh). Ends with one "N passed, N failed" line. AUV_SKIP_VM=1 skips
 # the VMs (e.g. where qemu cannot run).
 set -uo pipefail
