@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Float build against double build for scheme (a) (issue 4).
+"""Float build against double build for scheme (a).
 
 Usage: compare_float_double.py AUV_SIL_DOUBLE AUV_SIL_FLOAT SCENARIO OUTDIR
 
