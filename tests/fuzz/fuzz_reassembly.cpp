@@ -139,6 +139,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
           finding("delivered payload differs from sent", k, s.next_transfer);
       }
       s.last_delivered = static_cast<long>(s.next_transfer);
+      // The decoder commits a transfer id once its payload decoded; these payloads are the
+      // ones sent, so commit as it would (an uncommitted id lets a repeat through).
+      rx.commit();
     }
     s.last_lost = !deliver;
     if (++s.next_frame == t.frames.size()) {
