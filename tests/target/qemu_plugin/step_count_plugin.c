@@ -30,7 +30,7 @@ enum {
   C_VFP_XFER, /* VLDR/VSTR/VLDM/VSTM/VPUSH/VPOP, VMOV core<->VFP, VMRS/VMSR */
   C_SP_ADD,   /* add, sub, abs, neg, compare, move, convert */
   C_SP_MUL,
-  C_SP_FMA,   /* fused and chained multiply-accumulate */
+  C_SP_FMA, /* fused and chained multiply-accumulate */
   C_SP_DIV,
   C_SP_SQRT,
   C_DP_ADD,
@@ -43,8 +43,8 @@ enum {
   C_COUNT
 };
 
-static const char *const kNames[C_COUNT] = {
-    "alu",    "mul",    "div",    "ldst",   "branch",  "vfp_xfer", "sp_add", "sp_mul", "sp_fma",
+static const char* const kNames[C_COUNT] = {
+    "alu",    "mul",     "div",    "ldst",   "branch", "vfp_xfer", "sp_add",  "sp_mul",  "sp_fma",
     "sp_div", "sp_sqrt", "dp_add", "dp_mul", "dp_fma", "dp_div",   "dp_sqrt", "soft_dp", "total"};
 
 static uint64_t g_count[C_COUNT];
@@ -52,7 +52,7 @@ static uint64_t g_at_begin[C_COUNT];
 static uint64_t g_begin_addr, g_end_addr;
 static int g_in_step;
 static uint64_t g_steps;
-static FILE *g_out;
+static FILE* g_out;
 
 #define MAX_SOFT 64
 static uint64_t g_soft_lo[MAX_SOFT], g_soft_hi[MAX_SOFT];
@@ -87,12 +87,11 @@ static int vfp_dp_class(uint16_t hw1, uint16_t hw2) {
   return dp ? c + (C_DP_ADD - C_SP_ADD) : c;
 }
 
-static int classify(const uint8_t *d, size_t size) {
+static int classify(const uint8_t* d, size_t size) {
   const uint16_t hw1 = (uint16_t)(d[0] | d[1] << 8);
   if (size == 2) {
     if ((hw1 >> 12) == 0x5 || (hw1 >> 12) == 0x6 || (hw1 >> 12) == 0x7 || (hw1 >> 12) == 0x8 ||
-        (hw1 >> 12) == 0x9 || (hw1 >> 11) == 0x09 || (hw1 >> 12) == 0xC ||
-        (hw1 & 0xF600) == 0xB400)
+        (hw1 >> 12) == 0x9 || (hw1 >> 11) == 0x09 || (hw1 >> 12) == 0xC || (hw1 & 0xF600) == 0xB400)
       return C_LDST; /* LDR/STR forms, literal loads, LDM/STM, PUSH/POP */
     if ((hw1 >> 12) == 0xD || (hw1 >> 11) == 0x1C || (hw1 & 0xFF00) == 0x4700 ||
         (hw1 & 0xF500) == 0xB100)
@@ -128,14 +127,14 @@ static int in_soft(uint64_t a) {
   return 0;
 }
 
-static void on_begin(unsigned int vcpu, void *udata) {
+static void on_begin(unsigned int vcpu, void* udata) {
   (void)vcpu;
   (void)udata;
   memcpy(g_at_begin, g_count, sizeof g_count);
   g_in_step = 1;
 }
 
-static void on_end(unsigned int vcpu, void *udata) {
+static void on_end(unsigned int vcpu, void* udata) {
   (void)vcpu;
   (void)udata;
   if (!g_in_step) return;
@@ -147,15 +146,15 @@ static void on_end(unsigned int vcpu, void *udata) {
   fflush(g_out);
 }
 
-static void on_tb(qemu_plugin_id_t id, struct qemu_plugin_tb *tb) {
+static void on_tb(qemu_plugin_id_t id, struct qemu_plugin_tb* tb) {
   (void)id;
   uint64_t n[C_COUNT] = {0};
   const size_t count = qemu_plugin_tb_n_insns(tb);
   for (size_t k = 0; k < count; ++k) {
-    struct qemu_plugin_insn *insn = qemu_plugin_tb_get_insn(tb, k);
+    struct qemu_plugin_insn* insn = qemu_plugin_tb_get_insn(tb, k);
     const uint64_t a = qemu_plugin_insn_vaddr(insn);
     const size_t size = qemu_plugin_insn_size(insn);
-    const uint8_t *d = (const uint8_t *)qemu_plugin_insn_data(insn);
+    const uint8_t* d = (const uint8_t*)qemu_plugin_insn_data(insn);
     ++n[classify(d, size)];
     ++n[C_TOTAL];
     if (in_soft(a)) ++n[C_SOFT_DP];
@@ -170,19 +169,19 @@ static void on_tb(qemu_plugin_id_t id, struct qemu_plugin_tb *tb) {
   }
 }
 
-static void on_plugin_exit(qemu_plugin_id_t id, void *udata) {
+static void on_plugin_exit(qemu_plugin_id_t id, void* udata) {
   (void)id;
   (void)udata;
   if (g_out != NULL) fclose(g_out);
   g_out = NULL;
 }
 
-QEMU_PLUGIN_EXPORT int qemu_plugin_install(qemu_plugin_id_t id, const qemu_info_t *info,
-                                           int argc, char **argv) {
+QEMU_PLUGIN_EXPORT int qemu_plugin_install(qemu_plugin_id_t id, const qemu_info_t* info, int argc,
+                                           char** argv) {
   (void)info;
-  const char *out = NULL;
+  const char* out = NULL;
   for (int k = 0; k < argc; ++k) {
-    const char *a = argv[k];
+    const char* a = argv[k];
     if (strncmp(a, "begin=", 6) == 0) {
       g_begin_addr = strtoull(a + 6, NULL, 0) & ~1ull; /* Thumb bit */
     } else if (strncmp(a, "end=", 4) == 0) {
@@ -190,7 +189,7 @@ QEMU_PLUGIN_EXPORT int qemu_plugin_install(qemu_plugin_id_t id, const qemu_info_
     } else if (strncmp(a, "out=", 4) == 0) {
       out = a + 4;
     } else if (strncmp(a, "soft=", 5) == 0 && g_soft_n < MAX_SOFT) {
-      char *dash = NULL;
+      char* dash = NULL;
       g_soft_lo[g_soft_n] = strtoull(a + 5, &dash, 0) & ~1ull;
       if (dash == NULL || *dash != '-') {
         fprintf(stderr, "step_count_plugin: soft=%s: expected <lo>-<hi>\n", a + 5);
