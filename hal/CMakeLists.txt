@@ -1,9 +1,9 @@
 # Hardware abstraction: what the OS or board provides (time, CAN, logging).
 # Interfaces and the heap-free backends (in-memory bus, lockstep clock, bare-metal stub) are
-# headers, usable from the core and the target build.
+# headers, usable from the core and the target build. The HAL owns its types (hal/can_frame.hpp)
+# and depends on nothing of the core: the core uses the HAL, never the other way.
 add_library(auv_hal INTERFACE)
 target_include_directories(auv_hal INTERFACE ${PROJECT_SOURCE_DIR})
-target_link_libraries(auv_hal INTERFACE auv_core)
 
 # Linux backends (SocketCAN, userspace hub bus, clocks, logging): host / Linux targets only.
 if(AUV_BUILD_HOST)

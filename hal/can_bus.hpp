@@ -18,7 +18,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "firmware/protocol/can_frame.hpp"
+#include "hal/can_frame.hpp"
 
 namespace auv::hal {
 

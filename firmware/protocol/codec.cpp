@@ -2,8 +2,8 @@
 
 #include <cstring>
 
-#include "firmware/protocol/can_frame.hpp"
 #include "firmware/protocol/signal_codec.hpp"
+#include "hal/can_frame.hpp"
 
 namespace auv::can {
 namespace {

@@ -10,8 +10,8 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "firmware/protocol/can_frame.hpp"
 #include "firmware/protocol/catalogue.hpp"
+#include "hal/can_frame.hpp"
 
 namespace auv::can {
 

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "firmware/protocol/can_frame.hpp"
+#include "hal/can_frame.hpp"
 
 namespace auv::sim {
 

@@ -3,8 +3,8 @@
 #include <cstdio>
 #include <sstream>
 
-#include "firmware/protocol/can_frame.hpp"
 #include "firmware/protocol/catalogue.hpp"
+#include "hal/can_frame.hpp"
 
 namespace auv::can {
 namespace {

@@ -1,4 +1,5 @@
-// One CAN or CAN FD frame as the protocol and every HAL backend see it. Plain data, fixed size.
+// One CAN or CAN FD frame as every HAL backend delivers it and the protocol codes it. The HAL
+// owns the type (the bus driver is the one that fills it); plain data, fixed size.
 #pragma once
 
 #include <array>
