@@ -5,9 +5,11 @@
 add_library(auv_hal INTERFACE)
 target_include_directories(auv_hal INTERFACE ${PROJECT_SOURCE_DIR})
 
-# Linux backends (SocketCAN, userspace hub bus, clocks, logging): host / Linux targets only.
+# Linux backends (SocketCAN, userspace hub bus, clocks, logging, candump -l log files): host /
+# Linux targets only.
 if(AUV_BUILD_HOST)
-  add_library(auv_hal_linux STATIC linux/socket_io.cpp linux/socketcan_bus.cpp linux/hub_bus.cpp)
+  add_library(auv_hal_linux STATIC linux/socket_io.cpp linux/socketcan_bus.cpp linux/hub_bus.cpp
+    linux/candump_log.cpp)
   target_link_libraries(auv_hal_linux PUBLIC auv_hal)
   target_compile_options(auv_hal_linux PRIVATE -Wall -Wextra -Werror -Wshadow)
 endif()

@@ -36,6 +36,7 @@ struct Reader {
   bool have_offsets = false, have_adjacency = false;
   unsigned offsets_line = 0, adjacency_line = 0, number_line = 0, data_bitrate_line = 0;
   unsigned z_max_line = 0, beta3_line = 0, control_period_line = 0, alpha_line = 0;
+  unsigned rate_line = 0;  // reference.period or reference.angular_rate
   bool data_bitrate_set = false;
 
   bool fail(const char* fmt, ...) __attribute__((format(printf, 2, 3))) {
@@ -279,9 +280,31 @@ const Field kFields[] = {
      [](Reader& r, const TomlValue& v) { return r.positive(v, &ctl(r).reference.radius); }},
     {"reference", "period",
      [](Reader& r, const TomlValue& v) {
+       if (r.rate_line != 0) {
+         return r.fail("give reference.period or reference.angular_rate, not both (angular_rate "
+                       "on line %u)",
+                       r.rate_line);
+       }
        real_t period = 0;
        if (!r.positive(v, &period)) return false;
        ctl(r).reference.angular_rate = static_cast<real_t>(2.0 * kPi / static_cast<double>(period));
+       r.rate_line = r.line;
+       return true;
+     }},
+    // The helix's angular rate w itself (rad/s, sign = direction of turn): what a mission
+    // computer or the simulator writes when it holds w rather than the period 2 pi / w.
+    {"reference", "angular_rate",
+     [](Reader& r, const TomlValue& v) {
+       if (r.rate_line != 0) {
+         return r.fail("give reference.period or reference.angular_rate, not both (period on "
+                       "line %u)",
+                       r.rate_line);
+       }
+       double w = 0;
+       if (!r.number(v, &w)) return false;
+       if (!(w != 0)) return r.fail("expected a non-zero angular rate (rad/s), got %g", w);
+       ctl(r).reference.angular_rate = static_cast<real_t>(w);
+       r.rate_line = r.line;
        return true;
      }},
     {"reference", "climb_rate",

@@ -1,68 +1,87 @@
-// auv_fw: the vehicle program on a Linux vehicle computer (or one process per vehicle in the
-// multi-process SIL). The only firmware/ file that uses OS headers, together with the HAL's
-// Linux backends.
+// auv_fw: the vehicle program on a Linux vehicle computer. It links the controller core, the
+// HAL's Linux backends and the vehicle configuration reader, nothing of the simulator: the
+// vehicle learns who it is and how it is tuned from its configuration file, and everything else
+// (navigation, the leader reference, mission time, neighbours' plans) from CAN frames.
 //
-//   auv_fw --scenario S.toml --vehicle 2 --bus socketcan:vcan0 --lockstep
-//   auv_fw --scenario S.toml --vehicle 2 --bus hub:sil0 --lockstep       (no kernel CAN)
-//   auv_fw --scenario S.toml --vehicle 2 --bus socketcan:can0 --mlockall --sched-fifo 80
-//   auv_fw --scenario S.toml --vehicle 2 --replay run.log --out-log fw2.log
+//   auv_fw --config /etc/auv-fw/vehicle.toml            the service: periodic loop on can.interface
+//   auv_fw --config /etc/auv-fw/vehicle.toml --check    check the file and the interface, exit
+//   auv_fw --config vehicle2.toml --lockstep            SIL: step on the simulator's TimeSync
+//   auv_fw --config vehicle2.toml --lockstep --bus hub:sil0   userspace bus (no kernel CAN)
+//   auv_fw --config vehicle1.toml --replay run.log --out-log fw1.log
+//
+// Start-up order: configuration file, controller init, CAN interface check, bus open, real-time
+// settings ([realtime]), systemd notification socket; any failure is one line naming what and
+// why and a non-zero exit before a frame is sent. Then READY=1 and the loop.
+//
+// Free-running loop (firmware/linux/rt_loop.hpp): control steps on absolute CLOCK_MONOTONIC
+// deadlines at h = timing.control_period; between deadlines the program waits on the bus for
+// frames. Overrun policy: a step that ends after the next deadline is counted (the status
+// message's deadline_misses), the missed periods are skipped, never run back to back. The
+// systemd watchdog is kicked after completed steps only. Mission time comes from TimeSync.
 //
 // Lockstep: steps only when the simulator's TimeSync frame (step flag) says so, at its time;
-// exits on the TimeSync end flag. Free-running: absolute-time periodic loop at h
-// (clock_nanosleep TIMER_ABSTIME on CLOCK_MONOTONIC), mission time from TimeSync frames.
-// On exit prints one summary line with every drop counter to stderr.
-#include <errno.h>
-#include <sched.h>
+// exits on the TimeSync end flag.
+//
+// SIGTERM / SIGINT: the app is put in safe mode (the ModeCommand a mission computer would send),
+// steps once, so that its zero force command goes out through its own command checks and
+// encoder, then STOPPING=1, a summary line with every drop counter on stderr, exit 0.
+//
+// Exit status: 0 done or stopped; 1 bus failure or idle timeout at run time; 2 bad command line
+// or configuration; 3 CAN interface missing, down, of the wrong kind, or not openable; 4 the
+// real-time settings or the systemd socket could not be applied.
 #include <signal.h>
-#include <string.h>
-#include <sys/mman.h>
-#include <time.h>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
-#include <iostream>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "firmware/app/app_driver.hpp"
 #include "firmware/app/lockstep_driver.hpp"
 #include "firmware/app/vehicle_app.hpp"
+#include "firmware/linux/can_interface_check.hpp"
+#include "firmware/linux/config_file.hpp"
+#include "firmware/linux/rt_loop.hpp"
+#include "firmware/linux/sd_notify.hpp"
+#include "firmware/linux/stop_signal.hpp"
+#include "firmware/protocol/bus_codec.hpp"
 #include "hal/bus_contract.hpp"
 #include "hal/linux/bus_spec.hpp"
+#include "hal/linux/candump_log.hpp"
 #include "hal/linux/linux_clock.hpp"
-#include "sim_host/can_sil/can_sil_runner.hpp"
-#include "sim_host/can_sil/candump_log.hpp"
-#include "sim_host/scenario/scenario.hpp"
 
 namespace {
 
-volatile sig_atomic_t g_stop = 0;
-void on_signal(int) {
-  g_stop = 1;
-}
+constexpr int kExitRuntime = 1;
+constexpr int kExitConfig = 2;
+constexpr int kExitInterface = 3;
+constexpr int kExitSetup = 4;
 
 std::uint64_t mono_now() {
   return auv::hal::MonotonicClock{}.now_us();
 }
 
 struct Options {
-  std::string scenario;
-  int vehicle = 0;
-  std::string bus = "socketcan:vcan0";
-  bool classic = false;
+  std::string config = "/etc/auv-fw/vehicle.toml";
+  bool check = false;
+  std::string bus;  // "" = socketcan:<can.interface>
   bool lockstep = false;
-  bool mlock = false;
-  int fifo = 0;
   double duration = -1;
-  std::string scheme;
-  long long seed = -1;
   std::string replay;
   std::string out_log;
   double idle_exit = 30.0;
   bool quiet = false;
 };
 
-void print_summary(const auv::VehicleApp& app, int vehicle) {
+// What the loop did, for the summary line.
+struct RunInfo {
+  auv::rt::LoopStats loop{};
+  std::uint64_t watchdog_kicks = 0;
+  int stop_signal = 0;
+};
+
+void print_summary(const auv::VehicleApp& app, int vehicle, const RunInfo& info) {
   const auv::can::DropCounters& d = app.decoder().drops();
   std::string drops;
   for (std::size_t r = 0; r < static_cast<std::size_t>(auv::can::DropReason::kCount); ++r) {
@@ -73,17 +92,21 @@ void print_summary(const auv::VehicleApp& app, int vehicle) {
   const auv::AppCounters& c = app.counters();
   std::fprintf(stderr,
                "auv_fw vehicle %d: mode=%s steps=%u fallback_steps=%u safe_steps=%u nav_rx=%u "
-               "traj_rx=%u deadline_misses=%u tx_timeouts=%u tx_errors=%u control_us(min/mean/"
-               "max)=%u/%u/%u dropped:%s\n",
+               "traj_rx=%u deadline_misses=%u missed_periods=%llu max_late_us=%llu "
+               "watchdog_kicks=%llu tx_timeouts=%u tx_errors=%u control_us(min/mean/max)=%u/%u/%u "
+               "stop_signal=%d dropped:%s\n",
                vehicle, auv::mode_name(app.mode()), c.steps, c.fallback_steps, c.safe_steps,
-               c.nav_rx, c.traj_rx, c.deadline_misses, c.tx_timeouts, c.tx_errors,
+               c.nav_rx, c.traj_rx, c.deadline_misses,
+               static_cast<unsigned long long>(info.loop.missed_periods),
+               static_cast<unsigned long long>(info.loop.max_lateness_ns / 1000),
+               static_cast<unsigned long long>(info.watchdog_kicks), c.tx_timeouts, c.tx_errors,
                app.control_perf().min_us, app.control_perf().mean_us(), app.control_perf().max_us,
-               drops.c_str());
+               info.stop_signal, drops.c_str());
 }
 
 // Writes every frame the firmware sends into the --out-log file (a LockstepDriver tap).
 void log_sent(void* log, const auv::can::CanFrame& f, auv::time_us t) {
-  static_cast<auv::sim::CandumpWriter*>(log)->write(f, t);
+  static_cast<auv::hal::CandumpWriter*>(log)->write(f, t);
 }
 
 // Replay has no bus: what the firmware sends goes only to the --out-log file.
@@ -98,111 +121,172 @@ struct NoBus {
   auv::hal::BusStats stats() const { return {}; }
 };
 
-// The vehicle loop over one HAL backend (a template: the backend is fixed per instantiation).
+// Safe stop: the app is commanded into safe mode as the mission computer would command it and
+// steps once at t, so the zero force command it sends passes its own checks and encoder (and
+// continues its transfer ids, which receivers check for repeats).
 template <class Bus>
-int run(Bus& bus, auv::VehicleApp& app, const Options& o, auv::sim::CandumpWriter* out_log) {
-  static_assert(auv::hal::is_can_bus_v<Bus>, "auv_fw runs on a HAL CAN bus");
-  using auv::time_us;
-  const auto v = static_cast<std::uint8_t>(o.vehicle - 1);
-  if (o.lockstep) {
-    auv::LockstepDriver<Bus> driver(app, bus);
-    if (out_log != nullptr) driver.set_tap(&log_sent, out_log);
-    // Announce ourselves (a status frame) until the simulator talks to us.
-    auv::can::Encoder hello_enc(o.classic ? auv::can::FrameMode::kClassic
-                                          : auv::can::FrameMode::kFd);
-    std::uint64_t next_hello = 0;
-    bool sim_heard = false;
-    std::uint64_t last_rx = mono_now();
-    while (!g_stop && !app.end_requested()) {
-      if (!sim_heard && mono_now() >= next_hello) {
-        auv::ControllerStatusMsg hello;
-        auv::can::CanFrame frames[16];
-        const std::size_t n = hello_enc.encode(v, hello, frames, 16);
-        for (std::size_t k = 0; k < n; ++k) bus.send(frames[k], mono_now() + 50000);
-        next_hello = mono_now() + 200000;
-      }
+void stop_safely(auv::VehicleApp& app, Bus& bus, auv::time_us t, auv::hal::CandumpWriter* log) {
+  auv::can::Encoder enc(app.config().frame_mode);
+  auv::ModeCommand safe;
+  safe.mode = auv::VehicleMode::kSafe;
+  auv::can::CanFrame frames[auv::can::kMaxFramesPerTransfer];
+  const std::size_t n = enc.encode(app.config().controller.vehicle_index, safe, frames,
+                                   auv::can::kMaxFramesPerTransfer);
+  for (std::size_t k = 0; k < n; ++k) app.on_frame(frames[k], t);
+  app.step(t);
+  if (log != nullptr) {
+    for (std::size_t k = 0; k < app.outbox_size(); ++k) log_sent(log, app.outbox()[k], t);
+  }
+  auv::flush_outbox(app, bus, mono_now() + 50000);
+}
+
+// Mission time of the free-running loop: monotonic time since start, shifted by the latest
+// TimeSync from the mission computer.
+struct MissionClock {
+  std::uint64_t start_us = 0;
+  std::int64_t offset_us = 0;
+  auv::time_us at(std::uint64_t mono_us) const {
+    return static_cast<auv::time_us>(static_cast<std::int64_t>(mono_us - start_us) + offset_us);
+  }
+};
+
+// The clock of run_periodic() for the vehicle loop: "sleeping" until a deadline is waiting on
+// the bus for frames (each handed to the app at its mission time), then an exact absolute
+// clock_nanosleep for the last millisecond (the bus wait is poll()ed in milliseconds).
+template <class Bus>
+struct BusWaitClock {
+  Bus* bus;
+  auv::VehicleApp* app;
+  MissionClock* mission;
+  bool* bus_failed;
+
+  std::uint64_t now() const { return auv::rt::monotonic_ns(); }
+  bool sleep_until(std::uint64_t deadline_ns) const {
+    const std::uint64_t deadline_us = deadline_ns / 1000;
+    while (!*bus_failed && !auv::rt::stop_requested() && mono_now() + 1000 < deadline_us) {
       auv::can::CanFrame f;
-      const auv::hal::RecvResult r = bus.receive(&f, mono_now() + (sim_heard ? 1000000 : 50000));
+      const auv::hal::RecvResult r = bus->receive(&f, deadline_us - 1000);
       if (r == auv::hal::RecvResult::kError) {
-        std::fprintf(stderr, "auv_fw vehicle %d: bus error, exiting\n", o.vehicle);
-        print_summary(app, o.vehicle);
-        return 1;
+        *bus_failed = true;  // the step reports it and ends the loop
+        break;
       }
-      if (r == auv::hal::RecvResult::kTimeout) {
-        if (static_cast<double>(mono_now() - last_rx) > o.idle_exit * 1e6) {
-          std::fprintf(stderr, "auv_fw vehicle %d: no frames for %.0f s, exiting\n", o.vehicle,
-                       o.idle_exit);
-          print_summary(app, o.vehicle);
-          return 1;
-        }
-        continue;
+      if (r != auv::hal::RecvResult::kFrame) continue;
+      app->on_frame(f, mission->at(mono_now()));
+      auv::time_us sync = 0;
+      if (app->take_sync(&sync)) {
+        mission->offset_us = static_cast<std::int64_t>(sync) -
+                             static_cast<std::int64_t>(mono_now() - mission->start_us);
       }
-      last_rx = mono_now();
-      if (f.id == auv::can::can_id(auv::can::MessageKind::kTimeSync, 0) ||
-          f.id == auv::can::can_id(auv::can::MessageKind::kLeaderReference, 0)) {
-        sim_heard = true;
-      }
-      driver.on_frame(f, mono_now() + 50000);
     }
-  } else {
-    // Free-running: absolute-time periodic loop.
-    const time_us h = app.config().controller.control_period;
-    const std::uint64_t start = mono_now();
-    std::int64_t mission_offset = 0;  // mission time = monotonic - start + offset
-    std::uint64_t next = start;
-    while (!g_stop && !app.end_requested()) {
-      next += h;
-      // Receive until the next period starts.
-      for (;;) {
-        auv::can::CanFrame f;
-        const std::uint64_t now = mono_now();
-        if (now >= next) break;
-        if (bus.receive(&f, next) != auv::hal::RecvResult::kFrame) continue;
-        const auto mission =
-            static_cast<time_us>(static_cast<std::int64_t>(mono_now() - start) + mission_offset);
-        app.on_frame(f, mission);
-        time_us sync = 0;
-        if (app.take_sync(&sync)) {
-          mission_offset =
-              static_cast<std::int64_t>(sync) - static_cast<std::int64_t>(mono_now() - start);
+    if (auv::rt::stop_requested()) return false;
+    if (*bus_failed) return true;
+    return auv::rt::sleep_until_ns(deadline_ns);
+  }
+};
+
+template <class Bus>
+int run_periodic_loop(Bus& bus, auv::VehicleApp& app, const Options& o, auv::rt::SdNotifier& sd,
+                      auv::hal::CandumpWriter* out_log, RunInfo* info) {
+  const int vehicle = app.config().controller.vehicle_index + 1;
+  const std::uint64_t h_us = app.config().controller.control_period;
+  MissionClock mission{mono_now(), 0};
+  bool bus_failed = false;
+  auv::time_us last_t = 0;
+  const BusWaitClock<Bus> clock{&bus, &app, &mission, &bus_failed};
+  info->loop = auv::rt::run_periodic(
+      clock, h_us * 1000, auv::rt::stop_flag(),
+      [&](std::uint64_t deadline_ns) {
+        if (bus_failed) return false;
+        const auv::time_us t = mission.at(deadline_ns / 1000);
+        app.step(t);
+        last_t = t;
+        if (out_log != nullptr) {
+          for (std::size_t k = 0; k < app.outbox_size(); ++k) log_sent(out_log, app.outbox()[k], t);
         }
+        auv::flush_outbox(app, bus, mono_now() + h_us / 2);
+        return !(o.duration > 0 &&
+                 static_cast<double>(mono_now() - mission.start_us) > o.duration * 1e6);
+      },
+      [&](std::uint64_t) { app.note_deadline_miss(); }, [&] { sd.kick_watchdog(mono_now()); });
+  info->watchdog_kicks = sd.watchdog_kicks();
+  if (bus_failed) {
+    std::fprintf(stderr, "auv_fw vehicle %d: bus error, exiting\n", vehicle);
+    return kExitRuntime;
+  }
+  if (auv::rt::stop_requested()) stop_safely(app, bus, last_t, out_log);
+  return 0;
+}
+
+template <class Bus>
+int run_lockstep_loop(Bus& bus, auv::VehicleApp& app, const Options& o, auv::rt::SdNotifier& sd,
+                      auv::hal::CandumpWriter* out_log, RunInfo* info) {
+  const int vehicle = app.config().controller.vehicle_index + 1;
+  const auto v = app.config().controller.vehicle_index;
+  auv::LockstepDriver<Bus> driver(app, bus);
+  if (out_log != nullptr) driver.set_tap(&log_sent, out_log);
+  // Announce ourselves (a status frame) until the simulator talks to us.
+  auv::can::Encoder hello_enc(app.config().frame_mode);
+  std::uint64_t next_hello = 0;
+  bool sim_heard = false;
+  std::uint64_t last_rx = mono_now();
+  while (!auv::rt::stop_requested() && !app.end_requested()) {
+    if (!sim_heard && mono_now() >= next_hello) {
+      auv::ControllerStatusMsg hello;
+      auv::can::CanFrame frames[16];
+      const std::size_t n = hello_enc.encode(v, hello, frames, 16);
+      for (std::size_t k = 0; k < n; ++k) bus.send(frames[k], mono_now() + 50000);
+      next_hello = mono_now() + 200000;
+    }
+    auv::can::CanFrame f;
+    const auv::hal::RecvResult r = bus.receive(&f, mono_now() + (sim_heard ? 1000000 : 50000));
+    if (r == auv::hal::RecvResult::kError) {
+      if (auv::rt::stop_requested()) break;
+      std::fprintf(stderr, "auv_fw vehicle %d: bus error, exiting\n", vehicle);
+      return kExitRuntime;
+    }
+    if (r == auv::hal::RecvResult::kTimeout) {
+      if (static_cast<double>(mono_now() - last_rx) > o.idle_exit * 1e6) {
+        std::fprintf(stderr, "auv_fw vehicle %d: no frames for %.0f s, exiting\n", vehicle,
+                     o.idle_exit);
+        return kExitRuntime;
       }
-      timespec ts{static_cast<time_t>(next / 1000000), static_cast<long>((next % 1000000) * 1000)};
-      while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR && !g_stop) {
-      }
-      const std::uint64_t woke = mono_now();
-      if (woke > next + h / 2) app.note_deadline_miss();
-      if (woke > next + h) next = woke;  // do not try to catch up a backlog of periods
-      const auto t = static_cast<time_us>(static_cast<std::int64_t>(woke - start) + mission_offset);
-      app.step(t);
-      if (out_log != nullptr) {
-        for (std::size_t k = 0; k < app.outbox_size(); ++k) log_sent(out_log, app.outbox()[k], t);
-      }
-      auv::flush_outbox(app, bus, mono_now() + 50000);
-      if (o.duration > 0 && static_cast<double>(woke - start) > o.duration * 1e6) break;
+      continue;
+    }
+    last_rx = mono_now();
+    if (f.id == auv::can::can_id(auv::can::MessageKind::kTimeSync, 0) ||
+        f.id == auv::can::can_id(auv::can::MessageKind::kLeaderReference, 0)) {
+      sim_heard = true;
+    }
+    if (driver.on_frame(f, mono_now() + 50000)) {
+      ++info->loop.steps;
+      sd.kick_watchdog(mono_now());
     }
   }
-  if (!o.quiet) print_summary(app, o.vehicle);
+  info->watchdog_kicks = sd.watchdog_kicks();
+  if (auv::rt::stop_requested()) stop_safely(app, bus, driver.now_us(), out_log);
   return 0;
+}
+
+int fail(int code, const std::string& what) {
+  std::fprintf(stderr, "auv_fw: error: %s\n", what.c_str());
+  return code;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App cli{"auv_fw: AUV formation firmware for Linux (one vehicle)"};
+  CLI::App cli{
+      "auv_fw: AUV formation controller for one vehicle on Linux (see auv_fw(1), "
+      "docs/deploy.md)"};
   Options o;
-  cli.add_option("-s,--scenario", o.scenario, "Scenario file (the vehicle's parameter upload)")
-      ->required();
-  cli.add_option("-v,--vehicle", o.vehicle, "Vehicle number, 1-based")->required();
-  cli.add_option("-b,--bus", o.bus, "socketcan:IFACE or hub:NAME (userspace bus)")
+  cli.add_option("-c,--config", o.config, "Vehicle configuration file (TOML)")
       ->capture_default_str();
-  cli.add_flag("--classic", o.classic, "Send classic CAN frames (8 bytes) instead of CAN FD");
-  cli.add_flag("--lockstep", o.lockstep, "Step on the simulator's TimeSync frames");
-  cli.add_flag("--mlockall", o.mlock, "Lock all memory (mlockall)");
-  cli.add_option("--sched-fifo", o.fifo, "Run with SCHED_FIFO at this priority (1..99)");
-  cli.add_option("--duration", o.duration, "Scenario override; free-running: stop after (s)");
-  cli.add_option("--scheme", o.scheme, "Scenario override: controller scheme");
-  cli.add_option("--seed", o.seed, "Scenario override: seed");
+  cli.add_flag("--check", o.check,
+               "Check the configuration and the CAN interface, print the result and exit");
+  cli.add_option("-b,--bus", o.bus,
+                 "Override can.interface: socketcan:IFACE, or hub:NAME (userspace bus, tests)");
+  cli.add_flag("--lockstep", o.lockstep, "Step on the simulator's TimeSync frames (SIL)");
+  cli.add_option("--duration", o.duration, "Free-running: stop after this long (s)");
   cli.add_option("--replay", o.replay, "Replay a candump -l log instead of opening a bus");
   cli.add_option("--out-log", o.out_log, "Write every frame this firmware sends (candump -l)");
   cli.add_option("--idle-exit", o.idle_exit, "Lockstep: exit after this long without frames (s)")
@@ -210,88 +294,97 @@ int main(int argc, char** argv) {
   cli.add_flag("-q,--quiet", o.quiet, "No summary line");
   CLI11_PARSE(cli, argc, argv);
 
-  auv::sim::Scenario s;
-  try {
-    s = auv::sim::load_scenario(o.scenario);
-    if (!o.scheme.empty()) s.scheme = o.scheme;
-    if (o.duration > 0) s.duration = o.duration;
-    if (o.seed >= 0) s.seed = static_cast<std::uint64_t>(o.seed);
-    auv::sim::validate_scenario(s);
-  } catch (const std::exception& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 2;
+  // 1. The configuration file: a bad file names file, line, field and what was expected.
+  auto cfg = std::make_unique<auv::config::VehicleConfig>();
+  auv::config::ConfigError error;
+  if (!auv::config::load_vehicle_config(o.config.c_str(), cfg.get(), &error)) {
+    return fail(kExitConfig, error.message);
   }
-  if (o.vehicle < 1 || static_cast<std::size_t>(o.vehicle) > s.vehicles.size()) {
-    std::cerr << "error: --vehicle must be 1.." << s.vehicles.size() << "\n";
-    return 2;
-  }
-  const auto mode = o.classic ? auv::can::FrameMode::kClassic : auv::can::FrameMode::kFd;
+  const int vehicle = cfg->vehicle_number;
+  cfg->app.perf_clock = &mono_now;
   auto app = std::make_unique<auv::VehicleApp>();  // large: not on the stack
-  auv::AppConfig cfg;
-  try {
-    cfg = auv::sim::app_config(s, static_cast<std::size_t>(o.vehicle - 1), mode);
-  } catch (const std::exception& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 2;
-  }
-  cfg.perf_clock = &mono_now;
-  const auv::Status st = app->init(cfg);
+  const auv::Status st = app->init(cfg->app);
   if (st != auv::Status::kOk) {
-    std::cerr << "error: vehicle " << o.vehicle
-              << ": configuration rejected: " << auv::to_string(st) << "\n";
-    return 2;
+    return fail(kExitConfig, o.config + ": the controller refuses this configuration (" +
+                                 auv::to_string(st) + ")");
   }
 
-  auv::sim::CandumpWriter out_log;
-  if (!o.out_log.empty() && !out_log.open(o.out_log, "vcan0")) {
-    std::cerr << "error: cannot write " << o.out_log << "\n";
-    return 2;
+  auv::hal::CandumpWriter out_log;
+  if (!o.out_log.empty() && !out_log.open(o.out_log, cfg->can.interface)) {
+    return fail(kExitConfig, "--out-log: cannot write " + o.out_log);
   }
-
+  RunInfo info;
   if (!o.replay.empty()) {
-    std::vector<auv::sim::LogRecord> records;
+    std::vector<auv::hal::LogRecord> records;
     try {
-      records = auv::sim::read_candump_file(o.replay);
+      records = auv::hal::read_candump_file(o.replay);
     } catch (const std::exception& e) {
-      std::cerr << "error: " << e.what() << "\n";
-      return 2;
+      return fail(kExitConfig, e.what());
     }
     NoBus none;
     auv::LockstepDriver<NoBus> driver(*app, none);
     driver.set_tap(&log_sent, &out_log);
-    for (const auv::sim::LogRecord& r : records) driver.on_frame(r.frame, 0);
-    if (!o.quiet) print_summary(*app, o.vehicle);
+    for (const auv::hal::LogRecord& r : records) driver.on_frame(r.frame, 0);
+    if (!o.quiet) print_summary(*app, vehicle, info);
     return 0;
   }
 
-  auv::hal::StderrLog log{"auv_fw"};
-  if (o.mlock && mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
-    auv::hal::log_printf(log, auv::hal::LogLevel::kWarning, "mlockall: %s", strerror(errno));
-  }
-  if (o.fifo > 0) {
-    sched_param sp{};
-    sp.sched_priority = o.fifo;
-    if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
-      auv::hal::log_printf(log, auv::hal::LogLevel::kWarning, "SCHED_FIFO %d: %s", o.fifo,
-                           strerror(errno));
-    }
-  }
-  signal(SIGINT, on_signal);
-  signal(SIGTERM, on_signal);
-  signal(SIGPIPE, SIG_IGN);
-
+  // 2. The bus: the configured interface (or --bus), which must exist, be up and match the mode.
   auv::hal::BusSpec spec;
   std::string bus_error;
-  if (!auv::hal::parse_bus_spec(o.bus, &spec, &bus_error)) {
-    std::cerr << "error: --bus: " << bus_error << "\n";
-    return 2;
+  if (o.bus.empty()) {
+    spec.name = cfg->can.interface;
+  } else if (!auv::hal::parse_bus_spec(o.bus, &spec, &bus_error)) {
+    return fail(kExitConfig, "--bus: " + bus_error);
   }
+  char msg[512];
+  if (spec.kind == auv::hal::BusKind::kSocketCan) {
+    auv::config::CanSettings can = cfg->can;
+    if (spec.name.size() > auv::config::kMaxInterfaceName) {
+      return fail(kExitConfig, "--bus: interface name '" + spec.name + "' is too long");
+    }
+    std::snprintf(can.interface, sizeof can.interface, "%s", spec.name.c_str());
+    if (!auv::config::check_can_interface(can, msg, sizeof msg)) {
+      return fail(kExitInterface, (o.bus.empty() ? o.config : "--bus " + o.bus) + ": " + msg);
+    }
+  }
+  if (o.check) {
+    std::printf(
+        "auv_fw: %s: vehicle %d of %d, scheme %s, %s on %s: configuration OK\n", o.config.c_str(),
+        vehicle, cfg->fleet_size, auv::scheme_name(cfg->app.controller.scheme),
+        cfg->can.mode == auv::can::FrameMode::kFd ? "CAN FD" : "classic CAN", spec.name.c_str());
+    return 0;
+  }
+
+  if (!auv::rt::install_stop_handlers(msg, sizeof msg)) return fail(kExitSetup, msg);
+  signal(SIGPIPE, SIG_IGN);
   int rc = 0;
-  if (!auv::hal::open_bus(spec, true, 5000000, &bus_error, [&](auto& bus) {
-        rc = run(bus, *app, o, out_log.is_open() ? &out_log : nullptr);
-      })) {
-    std::cerr << "error: " << bus_error << "\n";
-    return 3;
-  }
+  bool ran = false;
+  const bool fd_frames = cfg->can.mode == auv::can::FrameMode::kFd;
+  const bool opened = auv::hal::open_bus(spec, fd_frames, 5000000, &bus_error, [&](auto& bus) {
+    // 3. Real-time settings and the systemd socket, after init and the bus, before the loop.
+    auv::rt::RtSettings rt;
+    rt.priority = cfg->realtime.priority;
+    rt.cpu = cfg->realtime.cpu;
+    rt.lock_memory = cfg->realtime.lock_memory;
+    if (!auv::rt::apply_realtime(rt, msg, sizeof msg)) {
+      rc = fail(kExitSetup, o.config + ": [realtime]: " + msg);
+      return;
+    }
+    auv::rt::SdNotifier sd;
+    if (!sd.open_from_environment(msg, sizeof msg)) {
+      rc = fail(kExitSetup, std::string("systemd notification: ") + msg);
+      return;
+    }
+    sd.ready();
+    ran = true;
+    rc = o.lockstep
+             ? run_lockstep_loop(bus, *app, o, sd, out_log.is_open() ? &out_log : nullptr, &info)
+             : run_periodic_loop(bus, *app, o, sd, out_log.is_open() ? &out_log : nullptr, &info);
+    sd.stopping();
+  });
+  if (!opened) return fail(kExitInterface, bus_error);
+  info.stop_signal = auv::rt::stop_signal();
+  if (ran && (!o.quiet || rc != 0)) print_summary(*app, vehicle, info);
   return rc;
 }

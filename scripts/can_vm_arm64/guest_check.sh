@@ -97,10 +97,11 @@ fi
 # The closed loop through the real driver, when the simulator was put in the initramfs
 # (run.sh --sim): the simulator on can1, one installed auv_fw per vehicle on can0 (lockstep,
 # classic CAN), compared with the in-process SIL bit for bit.
-if [ -x /auv_can_sil ] && echo "$help" | grep -q -- '--scenario'; then
+if [ -x /auv_can_sil ] && echo "$help" | grep -q -- '--config'; then
+  /auv_can_sil -s /paper.toml --classic --bus socketcan:can1 --vehicle-interface can0 -q \
+    --write-vehicle-files /tmp
   for v in 1 2 3 4; do
-    /usr/bin/auv_fw --scenario /paper.toml --vehicle $v --bus socketcan:can0 --classic \
-      --lockstep --idle-exit 60 >/tmp/fw$v.log 2>&1 &
+    /usr/bin/auv_fw --config /tmp/vehicle$v.toml --lockstep --idle-exit 60 >/tmp/fw$v.log 2>&1 &
   done
   t0=$(date +%s)
   /auv_can_sil -s /paper.toml --duration "${AUV_VM_DURATION:-10}" --bus socketcan:can1 --classic \

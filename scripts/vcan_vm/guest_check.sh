@@ -29,8 +29,10 @@ bash "$src/tests/can/multiprocess_sil.sh" "$build" "$src" socketcan:vcan0
 echo "   took $((SECONDS - t0)) s in the VM"
 
 echo "== cansend of malformed frames to vehicle 2's navigation id (0x101)"
-"$fw" --scenario "$scenario" --vehicle 2 --bus socketcan:vcan0 --lockstep --idle-exit 2 \
-  2>"$work/fw.txt" &
+# The vehicle files the simulator writes from the scenario (auv_fw --config, as on a vehicle).
+"$build/sim_host/can_sil/auv_can_sil" -s "$scenario" --bus socketcan:vcan0 -q \
+  --write-vehicle-files "$work"
+"$fw" --config "$work/vehicle2.toml" --lockstep --idle-exit 2 2>"$work/fw.txt" &
 fw_pid=$!
 sleep 1
 cansend vcan0 '101#'                  # classic, no data: no tail byte
@@ -49,7 +51,7 @@ grep -q ' vcan0 121##' "$log" || { echo "FAIL: candump saw no force command of v
 grep -q ' vcan0 201##' "$log" || { echo "FAIL: candump saw no trajectory of vehicle 2"; exit 1; }
 grep -q ' vcan0 101#$' "$log" || { echo "FAIL: candump did not see the cansend frame"; exit 1; }
 # The SIL run's frames replay into a firmware process: vehicle 1 steps 201 times again.
-"$fw" --scenario "$scenario" --vehicle 1 --duration 20 --replay "$log" 2>"$work/replay.txt"
+"$fw" --config "$work/vehicle1.toml" --replay "$log" 2>"$work/replay.txt"
 cat "$work/replay.txt"
 grep -q 'steps=201 ' "$work/replay.txt" || { echo "FAIL: replay did not step 201 times"; exit 1; }
 rm -rf "$work"

@@ -6,11 +6,18 @@
 //   auv_can_sil -s paper.toml --bus socketcan:vcan0 --spawn-firmware .../auv_fw --log run.log
 //   # everything in this process on the in-memory bus:
 //   auv_can_sil -s paper.toml --bus inprocess
+//   # only write each vehicle's configuration file (DIR/vehicleN.toml) for auv_fw --config:
+//   auv_can_sil -s paper.toml --bus socketcan:vcan0 --write-vehicle-files DIR
+//
+// The firmware processes are configured the way a vehicle is: each reads the vehicle file the
+// simulator writes for it from the scenario (vehicle_file.hpp; auv_fw --config FILE --lockstep);
+// everything else reaches them as CAN frames.
 //
 // --check-equivalence also runs the in-process run_sil() and exits 5 unless the CAN run equals
 // it bit for bit. Writes the summary (as auv_sil) and, with --log, a candump -l log.
 #include <signal.h>
 #include <spawn.h>
+#include <stdlib.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -24,6 +31,7 @@
 
 #include "hal/linux/bus_spec.hpp"
 #include "sim_host/can_sil/can_sil_runner.hpp"
+#include "sim_host/can_sil/vehicle_file.hpp"
 #include "sim_host/metrics/metrics.hpp"
 #include "sim_host/runner/sil_runner.hpp"
 #include "sim_host/scenario/scenario.hpp"
@@ -56,7 +64,8 @@ std::string compare_runs(const auv::sim::RunLog& a, const auv::sim::RunLog& b) {
 
 int main(int argc, char** argv) {
   CLI::App cli{"auv_can_sil: lockstep SIL over CAN (simulator process)"};
-  std::string scenario_path, bus_spec = "inprocess", log_path, spawn, scheme;
+  std::string scenario_path, bus_spec = "inprocess", log_path, spawn, scheme, files_dir,
+                             vehicle_iface;
   double duration = -1;
   long long seed = -1;
   bool classic = false, start_hub = false, check = false, quiet = false;
@@ -71,7 +80,12 @@ int main(int argc, char** argv) {
   cli.add_flag("--classic", classic, "Classic CAN frames (8 bytes) instead of CAN FD");
   cli.add_option("--log", log_path, "Write a candump -l log of the bus");
   cli.add_flag("--start-hub", start_hub, "Run the userspace hub (hub:NAME) inside this process");
-  cli.add_option("--spawn-firmware", spawn, "Start one auv_fw process per vehicle (path)");
+  cli.add_option("--spawn-firmware", spawn,
+                 "Start one auv_fw process per vehicle (path), each with its vehicle file");
+  cli.add_option("--write-vehicle-files", files_dir,
+                 "Write DIR/vehicleN.toml (auv_fw --config) for every vehicle and exit");
+  cli.add_option("--vehicle-interface", vehicle_iface,
+                 "CAN interface the vehicle files name (default: the --bus interface)");
   cli.add_flag("--check-equivalence", check, "Exit 5 unless equal to run_sil() bit for bit");
   cli.add_option("--step-timeout", step_timeout, "Wait for force commands at most (s)")
       ->capture_default_str();
@@ -106,9 +120,25 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (!inprocess && bus.kind == auv::hal::BusKind::kSocketCan) opt.log_iface = bus.name;
+  auv::sim::VehicleFileOptions file_opt;
+  file_opt.frame_mode = opt.frame_mode;
+  file_opt.interface = !vehicle_iface.empty()                                      ? vehicle_iface
+                       : (!inprocess && bus.kind == auv::hal::BusKind::kSocketCan) ? bus.name
+                                                                                   : "vcan0";
+  if (!files_dir.empty()) {
+    try {
+      for (const std::string& p : auv::sim::write_vehicle_files(s, files_dir, file_opt)) {
+        if (!quiet) std::cout << p << "\n";
+      }
+    } catch (const std::exception& e) {
+      std::cerr << "error: --write-vehicle-files: " << e.what() << "\n";
+      return 2;
+    }
+    return 0;
+  }
   for (const std::string& spec : inject) {
     const std::size_t at = spec.find('@');
-    auv::sim::LogRecord r;
+    auv::hal::LogRecord r;
     std::string err;
     const std::string when = at == std::string::npos ? "" : spec.substr(0, at);
     char* end = nullptr;
@@ -118,7 +148,7 @@ int main(int argc, char** argv) {
                 << ": expected T@FRAME with T a finite mission time >= 0 (s)\n";
       return 2;
     }
-    if (!auv::sim::parse_candump("(0.0) x " + spec.substr(at + 1), &r, &err)) {
+    if (!auv::hal::parse_candump("(0.0) x " + spec.substr(at + 1), &r, &err)) {
       std::cerr << "error: --inject " << spec << ": expected T@FRAME " << err << "\n";
       return 2;
     }
@@ -128,6 +158,7 @@ int main(int argc, char** argv) {
   volatile bool hub_stop = false;
   std::thread hub;
   std::vector<pid_t> children;
+  std::string spawn_dir;  // the vehicle files of the spawned firmware processes
   const auto wall0 = std::chrono::steady_clock::now();
   auv::sim::CanSilResult result;
   int rc = 0;
@@ -144,14 +175,15 @@ int main(int argc, char** argv) {
       auto run_on = [&](auto& opened) {
         // The firmware processes start once the simulator is on the bus.
         if (!spawn.empty()) {
-          for (std::size_t i = 0; i < s.vehicles.size(); ++i) {
-            std::vector<std::string> args = {spawn,       "--scenario",          scenario_path,
-                                             "--vehicle", std::to_string(i + 1), "--bus",
-                                             bus_spec,    "--lockstep"};
-            if (classic) args.push_back("--classic");
-            if (duration > 0) args.insert(args.end(), {"--duration", std::to_string(duration)});
-            if (!scheme.empty()) args.insert(args.end(), {"--scheme", scheme});
-            if (seed >= 0) args.insert(args.end(), {"--seed", std::to_string(seed)});
+          char tmpl[] = "/tmp/auv_can_sil_XXXXXX";
+          if (mkdtemp(tmpl) == nullptr)
+            throw std::runtime_error("cannot make a temporary directory");
+          spawn_dir = tmpl;
+          const std::vector<std::string> files =
+              auv::sim::write_vehicle_files(s, spawn_dir, file_opt);
+          for (const std::string& file : files) {
+            std::vector<std::string> args = {spawn, "--config", file, "--lockstep"};
+            if (bus.kind == auv::hal::BusKind::kHub) args.insert(args.end(), {"--bus", bus_spec});
             if (quiet) args.push_back("--quiet");
             std::vector<char*> argv_c;
             for (std::string& a : args) argv_c.push_back(a.data());
@@ -184,6 +216,12 @@ int main(int argc, char** argv) {
   }
   hub_stop = true;
   if (hub.joinable()) hub.join();
+  if (!spawn_dir.empty()) {
+    for (std::size_t i = 0; i < s.vehicles.size(); ++i) {
+      std::remove((spawn_dir + "/vehicle" + std::to_string(i + 1) + ".toml").c_str());
+    }
+    rmdir(spawn_dir.c_str());
+  }
   if (rc != 0) return rc;
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();

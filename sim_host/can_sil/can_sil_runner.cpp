@@ -9,6 +9,7 @@
 #include "hal/bus_contract.hpp"
 #include "hal/linux/linux_clock.hpp"
 #include "hal/mem/mem_bus.hpp"
+#include "sim_host/can_sil/vehicle_file.hpp"
 #include "sim_host/runner/fleet_loop.hpp"
 
 namespace auv::sim {
@@ -262,7 +263,7 @@ class CanTransport final : public Transport {
   Firmware& fw_;
   const CanSilOptions& opt_;
   CanSilResult& res_;
-  CandumpWriter writer_;
+  hal::CandumpWriter writer_;
   can::Encoder enc_;
   std::unique_ptr<can::Decoder> decoder_;
   std::vector<can::CanFrame> frames_;
@@ -289,14 +290,9 @@ CanSilResult run_over_can(const Scenario& s, Bus& bus, Firmware& fw, const CanSi
 }  // namespace
 
 AppConfig app_config(const Scenario& s, std::size_t i, can::FrameMode mode) {
-  AppConfig a;
-  a.controller = controller_config(s, i);
-  a.frame_mode = mode;
-  a.nav_timeout = 5 * a.controller.nav_period;
-  a.neighbour_timeout = 5 * a.controller.control_period;
-  a.recovery_hold = 5 * a.controller.control_period;
-  a.autostart = true;
-  return a;
+  VehicleFileOptions file;
+  file.frame_mode = mode;
+  return vehicle_file_config(s, i, file).app;
 }
 
 template <class Bus>

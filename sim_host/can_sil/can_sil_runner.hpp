@@ -3,7 +3,9 @@
 // sends a TimeSync frame with the step flag at every control instant and waits for every
 // vehicle's force command. The firmware (VehicleApp under firmware/app/lockstep_driver.hpp)
 // runs either in this process on an in-memory bus (run_can_sil_inprocess) or as N separate
-// auv_fw processes on SocketCAN or the userspace hub (run_can_sil on an opened HAL bus).
+// auv_fw processes on SocketCAN or the userspace hub (run_can_sil on an opened HAL bus). Both
+// configure each firmware from the vehicle file of the scenario (vehicle_file.hpp), the file a
+// real vehicle reads from /etc/auv-fw/.
 //
 // The loop, the noise streams and the order of events are run_sil()'s own; every value crosses
 // the bus as IEEE binary64, so a lockstep run over CAN equals the in-process run_sil() bit for
@@ -18,9 +20,9 @@
 #include "firmware/app/vehicle_app.hpp"
 #include "firmware/msg/vehicle_messages.hpp"
 #include "firmware/protocol/transfer.hpp"
+#include "hal/linux/candump_log.hpp"
 #include "hal/linux/hub_bus.hpp"
 #include "hal/linux/socketcan_bus.hpp"
-#include "sim_host/can_sil/candump_log.hpp"
 #include "sim_host/runner/sil_runner.hpp"
 #include "sim_host/scenario/scenario.hpp"
 
@@ -49,7 +51,8 @@ struct CanSilResult {
   can::DropCounters sim_drops;  // what the simulator's own decoder dropped
 };
 
-// AppConfig of vehicle i from the scenario (the same ControllerConfig as run_sil).
+// AppConfig of vehicle i from the scenario, as its firmware reads it from the vehicle file the
+// simulator writes for it (vehicle_file.hpp): the same ControllerConfig as run_sil().
 AppConfig app_config(const Scenario& s, std::size_t i, can::FrameMode mode);
 
 // Multi-process (or any external firmware): the simulator on an opened HAL bus.

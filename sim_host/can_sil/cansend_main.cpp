@@ -7,17 +7,17 @@
 #include <string>
 
 #include "hal/linux/bus_spec.hpp"
+#include "hal/linux/candump_log.hpp"
 #include "hal/linux/linux_clock.hpp"
-#include "sim_host/can_sil/candump_log.hpp"
 
 int main(int argc, char** argv) {
   if (argc != 3) {
     std::fprintf(stderr, "usage: auv_cansend BUS FRAME   (BUS: socketcan:IFACE | hub:NAME)\n");
     return 2;
   }
-  auv::sim::LogRecord r;
+  auv::hal::LogRecord r;
   std::string err;
-  if (!auv::sim::parse_candump(std::string("(0.0) x ") + argv[2], &r, &err)) {
+  if (!auv::hal::parse_candump(std::string("(0.0) x ") + argv[2], &r, &err)) {
     std::fprintf(stderr, "error: frame '%s': %s\n", argv[2], err.c_str());
     return 2;
   }

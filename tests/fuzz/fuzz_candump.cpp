@@ -1,4 +1,4 @@
-// libFuzzer target: the candump log reader (sim_host/can_sil/candump_log). Any byte string is
+// libFuzzer target: the candump log reader (hal/linux/candump_log). Any byte string is
 // one line. Oracle: a line is refused with a message, or it parses to a record that formats
 // back to a line that parses to the same record, whose time stamp is the one written in the
 // line (no silent wrap) and whose frame is a valid classic or FD data frame.
@@ -8,7 +8,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "sim_host/can_sil/candump_log.hpp"
+#include "hal/linux/candump_log.hpp"
 
 namespace {
 
@@ -17,7 +17,7 @@ namespace {
   std::abort();
 }
 
-bool same(const auv::sim::LogRecord& a, const auv::sim::LogRecord& b) {
+bool same(const auv::hal::LogRecord& a, const auv::hal::LogRecord& b) {
   if (a.stamp_us != b.stamp_us || a.iface != b.iface) return false;
   const auv::can::CanFrame &f = a.frame, &g = b.frame;
   if (f.id != g.id || f.extended != g.extended || f.fd != g.fd || f.len != g.len) return false;
@@ -40,9 +40,9 @@ std::string seconds_text(const std::string& line) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string line(reinterpret_cast<const char*>(data), size);
-  auv::sim::LogRecord r;
+  auv::hal::LogRecord r;
   std::string error;
-  if (!auv::sim::parse_candump(line, &r, &error)) {
+  if (!auv::hal::parse_candump(line, &r, &error)) {
     if (error.empty()) finding("refused without a message", line);
     return 0;
   }
@@ -54,9 +54,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (seconds_text(line) != std::to_string(r.stamp_us / 1000000)) {
     finding("time stamp seconds changed on reading", line);
   }
-  const std::string again = auv::sim::format_candump(r);
-  auv::sim::LogRecord back;
-  if (!auv::sim::parse_candump(again, &back, &error)) {
+  const std::string again = auv::hal::format_candump(r);
+  auv::hal::LogRecord back;
+  if (!auv::hal::parse_candump(again, &back, &error)) {
     finding(("its own formatting does not parse back (" + error + ")").c_str(), again);
   }
   if (!same(r, back)) finding("formatting and reading back changes the record", again);

@@ -8,8 +8,8 @@
 #include "firmware/app/vehicle_app.hpp"
 #include "firmware/protocol/bus_codec.hpp"
 #include "hal/clock.hpp"
+#include "hal/linux/candump_log.hpp"
 #include "sim_host/can_sil/can_sil_runner.hpp"
-#include "sim_host/can_sil/candump_log.hpp"
 #include "sim_host/runner/sil_runner.hpp"
 #include "sim_host/scenario/scenario.hpp"
 #include "tests/support/no_heap.hpp"
@@ -17,6 +17,10 @@
 
 using namespace auv;
 using namespace auv::sim;
+using auv::hal::format_candump;
+using auv::hal::LogRecord;
+using auv::hal::parse_candump;
+using auv::hal::read_candump_file;
 
 namespace {
 

@@ -28,8 +28,8 @@
 #include "firmware/baremetal/replay_driver.hpp"
 #include "firmware/protocol/catalogue.hpp"
 #include "hal/baremetal/replay_bus.hpp"
+#include "hal/linux/candump_log.hpp"
 #include "sim_host/can_sil/can_sil_runner.hpp"
-#include "sim_host/can_sil/candump_log.hpp"
 #include "sim_host/scenario/scenario.hpp"
 
 namespace {
@@ -169,7 +169,7 @@ int main(int argc, char** argv) {
     auv::sim::CanSilOptions opt;
     opt.log_path = tmpl;
     auv::sim::run_can_sil_inprocess(s, opt);
-    const std::vector<auv::sim::LogRecord> log = auv::sim::read_candump_file(tmpl);
+    const std::vector<auv::hal::LogRecord> log = auv::hal::read_candump_file(tmpl);
     std::remove(tmpl);
 
     const auv::AppConfig sil_cfg = auv::sim::app_config(s, v, auv::can::FrameMode::kFd);
@@ -184,7 +184,7 @@ int main(int argc, char** argv) {
     auv::can::Decoded msg;
     bool have_time = false;
     std::uint64_t last_time = 0;
-    for (const auv::sim::LogRecord& r : log) {
+    for (const auv::hal::LogRecord& r : log) {
       if (forces.accept(r.frame, r.stamp_us, &msg) && msg.type == auv::can::DecodedType::kForce) {
         std::array<double, 5> tau{};
         for (int a = 0; a < 5; ++a) tau[a] = static_cast<double>(msg.force.tau[a]);

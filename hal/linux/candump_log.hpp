@@ -12,7 +12,7 @@
 
 #include "hal/can_frame.hpp"
 
-namespace auv::sim {
+namespace auv::hal {
 
 struct LogRecord {
   std::uint64_t stamp_us = 0;  // the log's time stamp (s.us), here in microseconds
@@ -42,4 +42,4 @@ class CandumpWriter {
   std::string iface_;
 };
 
-}  // namespace auv::sim
+}  // namespace auv::hal

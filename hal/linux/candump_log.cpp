@@ -1,11 +1,11 @@
-#include "sim_host/can_sil/candump_log.hpp"
+#include "hal/linux/candump_log.hpp"
 
 #include <cctype>
 #include <cstdint>
 #include <fstream>
 #include <stdexcept>
 
-namespace auv::sim {
+namespace auv::hal {
 namespace {
 
 // Largest seconds field whose stamp, in microseconds, fits a uint64.
@@ -176,4 +176,4 @@ void CandumpWriter::close() {
   f_ = nullptr;
 }
 
-}  // namespace auv::sim
+}  // namespace auv::hal
