@@ -69,6 +69,9 @@ add_test(NAME can_sil_multiprocess_hub_classic
 set_tests_properties(can_sil_multiprocess_hub_fd can_sil_multiprocess_hub_classic
   PROPERTIES LABELS "can;multiprocess" TIMEOUT 120)
 
+# The vehicle program: link line, include direction, refusals, lifecycle (tests/linux/).
+add_subdirectory(linux)
+
 # The same multi-process SIL over real SocketCAN (vcan0) in a qemu VM booting Debian's stock
 # kernel, plus can-utils checks (scripts/vcan_vm/). Needs qemu-system-x86, busybox-static, cpio
 # and apt access to linux-image-*-amd64; 30-60 s. Off by default: -DAUV_VCAN_VM_TEST=ON.

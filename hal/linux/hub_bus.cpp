@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <cstring>
 
+#include "hal/linux/linux_clock.hpp"
 #include "hal/linux/socket_io.hpp"
 
 namespace auv::hal {
@@ -76,6 +77,24 @@ bool HubBus::open(const std::string& name, std::uint64_t connect_deadline_us) {
   const int on = 1;
   setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMP, &on, sizeof on);
   return true;
+}
+
+HubBus::~HubBus() {
+  finish(MonotonicClock{}.now_us() + 200000);
+}
+
+void HubBus::finish(std::uint64_t deadline_us) {
+  if (fd_ < 0) return;
+  if (::shutdown(fd_, SHUT_WR) == 0) {
+    for (;;) {
+      unsigned char packet[sizeof(WireFrame) + 8];
+      ReceivedPacket got;
+      if (receive_packet(fd_, packet, sizeof packet, deadline_us, &got) != RecvResult::kFrame) {
+        break;  // the hub closed its end (or the deadline passed)
+      }
+    }
+  }
+  close();
 }
 
 SendResult HubBus::send(const can::CanFrame& f, std::uint64_t deadline_us) {

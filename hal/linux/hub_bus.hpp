@@ -37,6 +37,10 @@ bool from_wire(const void* packet, std::size_t size, can::CanFrame* f);
 
 class HubBus : public SocketBackend {
  public:
+  HubBus() = default;
+  // Closes gracefully (finish()), so that the last frames sent reach the hub.
+  ~HubBus();
+
   // Connects to the hub of bus `name`, retrying until connect_deadline_us (the hub may still
   // be starting).
   bool open(const std::string& name, std::uint64_t connect_deadline_us = 0);
@@ -44,6 +48,12 @@ class HubBus : public SocketBackend {
   SendResult send(const can::CanFrame& f, std::uint64_t deadline_us);
   RecvResult receive(can::CanFrame* f, std::uint64_t deadline_us);
   bool set_filters(const CanFilter* filters, std::size_t n);
+
+  // Ends the connection without losing what was sent: a UNIX socket closed with unread frames
+  // in its receive queue resets the connection (ECONNRESET at the hub), and the hub then drops
+  // the frames it had not read yet. So: shut down the sending side, discard what arrives until
+  // the hub closes its end (at most until deadline_us), then close.
+  void finish(std::uint64_t deadline_us);
 
  private:
   CanFilter filters_[16]{};
