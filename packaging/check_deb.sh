@@ -83,6 +83,15 @@ else
   help=$("$bin" --help 2>&1) || fail "auv_fw --help"
 fi
 echo "check_deb $name: auv_fw --help: $(head -1 <<<"$help")"
+# The shipped configuration is valid: --check gets past the file to the interface (this machine
+# has no can0: exit 3 naming it), or passes where can0 is up.
+run=("$bin")
+[[ $arch == arm64 && $(uname -m) != aarch64 ]] && run=(qemu-aarch64 -L /usr/aarch64-linux-gnu "$bin")
+rc=0
+out=$("${run[@]}" --config "$root/etc/auv-fw/vehicle.toml" --check 2>&1) || rc=$?
+[[ $rc == 0 || ( $rc == 3 && $out == *"can.interface: "* ) ]] ||
+  { echo "$out" >&2; fail "auv_fw --check of the shipped vehicle.toml (exit $rc)"; }
+echo "check_deb $name: auv_fw --config vehicle.toml --check: exit $rc: $out"
 
 # Remove keeps an edited conffile, purge removes it.
 echo "# edited" >>"$root/etc/auv-fw/vehicle.toml"

@@ -377,6 +377,14 @@ TEST_CASE("vehicle config: every bad file is refused with file, line, field and 
        "v.toml:2: TOML syntax error: expected ',' or ']' in the array"},
       {"[limits]\nforce = [[1], 2]\n",
        "v.toml:2: TOML syntax error: expected '[' (a row of numbers) in an array of arrays"},
+      {"[reference]\nperiod = 400\nangular_rate = 0.01\n",
+       "v.toml:3: field 'reference.angular_rate': give reference.period or "
+       "reference.angular_rate, not both (period on line 2)"},
+      {"[reference]\nangular_rate = 0.01\nperiod = 400\n",
+       "v.toml:3: field 'reference.period': give reference.period or reference.angular_rate, "
+       "not both (angular_rate on line 2)"},
+      {"[reference]\nangular_rate = 0\n",
+       "v.toml:2: field 'reference.angular_rate': expected a non-zero angular rate (rad/s), got 0"},
   };
   for (const Case& k : cases) {
     INFO(k.text);
@@ -399,6 +407,18 @@ TEST_CASE("vehicle config: an error is reported without touching the heap") {
     REQUIRE_FALSE(read(text, &c, &e));
   }
   REQUIRE(e.line == 2);
+}
+
+TEST_CASE("vehicle config: the helix rate as angular_rate equals the one from the period") {
+  VehicleConfig by_period, by_rate;
+  ConfigError e;
+  REQUIRE(read("[reference]\nperiod = 400\n", &by_period, &e));
+  // 2 pi / 400 in its shortest round-trip decimal form (what the simulator writes).
+  REQUIRE(read("[reference]\nangular_rate = 0.015707963267948967\n", &by_rate, &e));
+  REQUIRE(by_rate.app.controller.reference.angular_rate ==
+          by_period.app.controller.reference.angular_rate);
+  REQUIRE(read("[reference]\nangular_rate = -0.02\n", &by_rate, &e));  // the other way round
+  REQUIRE(by_rate.app.controller.reference.angular_rate == static_cast<real_t>(-0.02));
 }
 
 TEST_CASE("vehicle config: the ip link command for the configured bit timing") {
