@@ -5,7 +5,8 @@
 # 2. the multi-process SIL (simulator + 4 auv_fw processes, lockstep, CAN FD) runs on vcan0 and
 #    must equal the in-process run_sil() bit for bit; an injected malformed frame is counted;
 # 3. cansend (can-utils) puts malformed frames on vcan0: auv_fw counts and drops them;
-# 4. candump's log holds our frames and replays into auv_fw (our parser reads can-utils' log).
+# 4. candump's log holds our frames and replays into auv_fw (our parser reads can-utils' log);
+# 5. with vcan0 down, auv_fw refuses to start: exit 3 and the command that brings it up.
 set -euo pipefail
 build=${1:-build}
 src=$(pwd)
@@ -54,5 +55,15 @@ grep -q ' vcan0 101#$' "$log" || { echo "FAIL: candump did not see the cansend f
 "$fw" --config "$work/vehicle1.toml" --replay "$log" 2>"$work/replay.txt"
 cat "$work/replay.txt"
 grep -q 'steps=201 ' "$work/replay.txt" || { echo "FAIL: replay did not step 201 times"; exit 1; }
+
+echo "== a CAN interface that is down: auv_fw refuses to start (exit 3, the command that fixes it)"
+ip link set vcan0 down
+rc=0
+"$fw" --config "$work/vehicle1.toml" --lockstep --idle-exit 2 2>"$work/down.txt" || rc=$?
+ip link set vcan0 up
+cat "$work/down.txt"
+[ "$rc" -eq 3 ] && grep -q "can.interface: 'vcan0' is down (bring it up first: ip link set vcan0 up" \
+  "$work/down.txt" && ! grep -q 'auv_fw vehicle 1: mode=' "$work/down.txt" ||
+  { echo "FAIL: auv_fw on a down vcan0: exit $rc"; exit 1; }
 rm -rf "$work"
 echo "VCAN CHECK PASS"
