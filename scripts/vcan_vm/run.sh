@@ -15,6 +15,7 @@ set -euo pipefail
 
 here=$(cd "$(dirname "$0")" && pwd)
 repo=$(cd "$here/../.." && pwd)
+source "$repo/scripts/vm_initramfs.sh"
 workdir=${AUV_VM_DIR:-$repo/build/vcan_vm}
 timeout_s=900
 while [[ $# -gt 0 ]]; do
@@ -37,69 +38,15 @@ if command -v file >/dev/null; then
 fi
 mkdir -p "$workdir"
 
-# 1. The kernel package: the version linux-image-amd64 points to.
-kernel_pkg() { apt-cache depends linux-image-amd64 2>/dev/null | awk '/Depends: linux-image-[0-9]/{print $2; exit}'; }
-pkg=$(kernel_pkg)
-if [[ -z $pkg ]] && ! ls "$workdir"/linux-image-*-amd64_*.deb >/dev/null 2>&1; then
-  # A fresh machine may have no apt lists yet: fetch them once (root, as in CI).
-  apt-get update -qq >/dev/null 2>&1 || true
-  pkg=$(kernel_pkg)
-fi
-if [[ -z $pkg ]]; then  # no apt lists (apt-get update not run): use a cached package
-  cached=$(ls "$workdir"/linux-image-*-amd64_*.deb 2>/dev/null | head -1 || true)
-  [[ -n $cached ]] && pkg=$(basename "$cached" | sed 's/_.*//')
-fi
-[[ -n $pkg ]] || { echo "error: apt-cache knows no linux-image-amd64 dependency (run apt-get update)" >&2; exit 2; }
-kver=${pkg#linux-image-}
-kdir=$workdir/$pkg
-if [[ ! -f $kdir/.extracted ]]; then
-  deb=$(ls "$workdir"/"${pkg}"_*.deb 2>/dev/null | head -1 || true)
-  if [[ -z $deb ]]; then
-    (cd "$workdir" && apt-get download "$pkg" >/dev/null 2>&1) ||
-      { echo "error: apt-get download $pkg failed" >&2; exit 2; }
-    deb=$(ls "$workdir"/"${pkg}"_*.deb | head -1)
-  fi
-  rm -rf "$kdir"
-  dpkg-deb -x "$deb" "$kdir"
-  touch "$kdir/.extracted"
-fi
-vmlinuz=$kdir/boot/vmlinuz-$kver
-moddir=$kdir/lib/modules/$kver
-[[ -f $vmlinuz && -d $moddir ]] || { echo "error: $pkg has no vmlinuz/modules" >&2; exit 2; }
-
-# 2. Modules and their dependencies (modinfo, since the package ships no modules.dep),
-#    dependencies first. Compressed modules (.ko.xz / .ko.zst / .ko.gz) are unpacked here,
-#    so busybox insmod only ever sees plain .ko files.
-declare -A seen=()
-order=()
-find_module() { find "$moddir/kernel" -name "$1.ko" -o -name "$1.ko.xz" -o -name "$1.ko.zst" -o -name "$1.ko.gz" | head -1; }
-add_module() {
-  local name=$1 path deps d
-  [[ -n ${seen[$name]:-} ]] && return
-  seen[$name]=1
-  path=$(find_module "$name")
-  [[ -n $path ]] || { echo "error: module $name not in $pkg" >&2; exit 2; }
-  deps=$(modinfo -F depends "$path" | tr ',' ' ')
-  for d in $deps; do add_module "$d"; done
-  order+=("$path")
-}
-for m in virtio_pci 9pnet_virtio 9p can can-raw can-dev vcan; do add_module "$m"; done
-
+# 1. The kernel linux-image-amd64 points to, and 2. the modules with their dependencies
+#    (scripts/vm_initramfs.sh).
+vm_kernel amd64 "$workdir"
+vmlinuz=$vm_vmlinuz
 root=$workdir/initramfs
 rm -rf "$root"
 mkdir -p "$root"/{bin,proc,sys,dev,host,lib/modules,tmp}
 cp "$busybox_bin" "$root/bin/busybox"
-: >"$root/modules.order"
-for path in "${order[@]}"; do
-  base=$(basename "$path")
-  case $base in
-    *.ko.xz) xz -dc "$path" >"$root/lib/modules/${base%.xz}"; base=${base%.xz} ;;
-    *.ko.zst) zstd -qdc "$path" >"$root/lib/modules/${base%.zst}"; base=${base%.zst} ;;
-    *.ko.gz) gzip -dc "$path" >"$root/lib/modules/${base%.gz}"; base=${base%.gz} ;;
-    *) cp "$path" "$root/lib/modules/$base" ;;
-  esac
-  echo "$base" >>"$root/modules.order"
-done
+vm_modules "$root" virtio_pci 9pnet_virtio 9p can can-raw can-dev vcan
 
 # 3. The command, run in the chroot from the caller's directory. The guest's writable scratch
 #    space is a tmpfs on /tmp, unless the caller's directory (e.g. a CI clone) lives under /tmp:
@@ -145,7 +92,7 @@ sync
 poweroff -f
 INIT
 chmod +x "$root/init"
-(cd "$root" && find . | cpio -o -H newc --quiet | gzip -1) >"$workdir/initramfs.gz"
+vm_pack "$root" "$workdir/initramfs.gz"
 
 # 4. Boot. No KVM (software emulation), one CPU, no network.
 log=$workdir/console.log
@@ -156,6 +103,6 @@ timeout "$timeout_s" qemu-system-x86_64 -nographic -no-reboot -m 512 -nic none -
   -virtfs local,path=/,mount_tag=hostroot,security_model=none,readonly=on,multidevs=remap \
   </dev/null 2>&1 | tee "$log" || true
 echo "vcan_vm: $(($(date +%s) - start)) s from boot to power-off"
-rc=$(tr -d '\r' <"$log" | sed -n 's/^VCAN_VM_EXIT=\([0-9]*\).*/\1/p' | tail -1)
+rc=$(vm_exit_status "$log" VCAN_VM_EXIT)
 [[ -n $rc ]] || { echo "error: the VM did not report an exit status (see $log)" >&2; exit 98; }
 exit "$rc"
