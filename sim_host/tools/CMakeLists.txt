@@ -29,3 +29,11 @@ add_test(NAME record_replay_up_to_date
   COMMAND auv_record_replay -s ${PROJECT_SOURCE_DIR}/sim_host/scenarios/paper.toml
           --scheme hierarchical_dlmpc --vehicle 1 --seconds 20
           --check ${PROJECT_SOURCE_DIR}/tests/target/replay/paper_replay_${AUV_REPLAY_SCALAR}.bin)
+
+# Worst-case bus load of the fleet from the encoder; the tables in docs/protocol.md must be
+# what it prints now.
+add_executable(auv_bus_load bus_load/bus_load_main.cpp)
+target_link_libraries(auv_bus_load PRIVATE auv_core CLI11::CLI11)
+target_compile_options(auv_bus_load PRIVATE -Wall -Wextra -Werror -Wshadow)
+add_test(NAME bus_load_table_up_to_date
+  COMMAND auv_bus_load --check ${PROJECT_SOURCE_DIR}/docs/protocol.md)
