@@ -26,7 +26,13 @@ class LockstepDriver {
   // write a log); may be null.
   using Tap = void (*)(void* ctx, const can::CanFrame& f, time_us t);
 
-  LockstepDriver(VehicleApp& app, Bus& bus) : app_(app), bus_(bus) {}
+  // Installs the vehicle's acceptance filters on the bus (app_driver.hpp): the receive queue
+  // then holds only the frames the vehicle uses.
+  LockstepDriver(VehicleApp& app, Bus& bus) : app_(app), bus_(bus) {
+    filters_ok_ = install_acceptance_filters(app_, bus_);
+  }
+  // False if the bus refused the filters (the vehicle then receives everything).
+  bool filters_installed() const { return filters_ok_; }
 
   void set_tap(Tap tap, void* ctx) {
     tap_ = tap;
@@ -56,6 +62,7 @@ class LockstepDriver {
   VehicleApp& app_;
   Bus& bus_;
   hal::LockstepClock clock_;
+  bool filters_ok_ = false;
   Tap tap_ = nullptr;
   void* tap_ctx_ = nullptr;
 };

@@ -81,6 +81,14 @@ void print_summary(const auv::VehicleApp& app, int vehicle) {
                drops.c_str());
 }
 
+// The bus backend's counters: a receive queue that overflowed (rx_overflow) lost frames.
+void print_bus(const auv::hal::BusStats& b, int vehicle) {
+  std::fprintf(stderr, "auv_fw vehicle %d bus: tx=%llu rx=%llu tx_timeout=%llu rx_overflow=%llu\n",
+               vehicle, static_cast<unsigned long long>(b.tx),
+               static_cast<unsigned long long>(b.rx), static_cast<unsigned long long>(b.tx_timeout),
+               static_cast<unsigned long long>(b.rx_overflow));
+}
+
 // Writes every frame the firmware sends into the --out-log file (a LockstepDriver tap).
 void log_sent(void* log, const auv::can::CanFrame& f, auv::time_us t) {
   static_cast<auv::sim::CandumpWriter*>(log)->write(f, t);
@@ -126,6 +134,7 @@ int run(Bus& bus, auv::VehicleApp& app, const Options& o, auv::sim::CandumpWrite
       if (r == auv::hal::RecvResult::kError) {
         std::fprintf(stderr, "auv_fw vehicle %d: bus error, exiting\n", o.vehicle);
         print_summary(app, o.vehicle);
+        print_bus(bus.stats(), o.vehicle);
         return 1;
       }
       if (r == auv::hal::RecvResult::kTimeout) {
@@ -133,6 +142,7 @@ int run(Bus& bus, auv::VehicleApp& app, const Options& o, auv::sim::CandumpWrite
           std::fprintf(stderr, "auv_fw vehicle %d: no frames for %.0f s, exiting\n", o.vehicle,
                        o.idle_exit);
           print_summary(app, o.vehicle);
+          print_bus(bus.stats(), o.vehicle);
           return 1;
         }
         continue;
@@ -182,7 +192,10 @@ int run(Bus& bus, auv::VehicleApp& app, const Options& o, auv::sim::CandumpWrite
       if (o.duration > 0 && static_cast<double>(woke - start) > o.duration * 1e6) break;
     }
   }
-  if (!o.quiet) print_summary(app, o.vehicle);
+  if (!o.quiet) {
+    print_summary(app, o.vehicle);
+    print_bus(bus.stats(), o.vehicle);
+  }
   return 0;
 }
 

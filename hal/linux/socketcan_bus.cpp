@@ -48,6 +48,7 @@ bool SocketCanBus::open(const std::string& ifname, bool fd_frames) {
     close();
     return false;
   }
+  size_receive_queue();
   sockaddr_can addr{};
   addr.can_family = AF_CAN;
   addr.can_ifindex = ifr.ifr_ifindex;
@@ -57,6 +58,23 @@ bool SocketCanBus::open(const std::string& ifname, bool fd_frames) {
     return false;
   }
   return true;
+}
+
+void SocketCanBus::size_receive_queue() {
+  // SO_RCVBUF is capped by net.core.rmem_max; SO_RCVBUFFORCE (CAP_NET_ADMIN) is not. The
+  // kernel doubles the value asked for (its bookkeeping overhead) and reports the doubled one.
+  const int want = static_cast<int>(kReceiveBufferBytes / 2);
+  int got = 0;
+  socklen_t len = sizeof got;
+  if (setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &want, sizeof want) == 0 &&
+      getsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &got, &len) == 0 &&
+      static_cast<std::size_t>(got) < kReceiveBufferBytes) {
+    setsockopt(fd_, SOL_SOCKET, SO_RCVBUFFORCE, &want, sizeof want);  // fails unprivileged
+  }
+  len = sizeof got;
+  if (getsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &got, &len) == 0 && got > 0) {
+    receive_buffer_bytes_ = static_cast<std::size_t>(got);
+  }
 }
 
 SendResult SocketCanBus::send(const can::CanFrame& f, std::uint64_t deadline_us) {

@@ -7,7 +7,9 @@
 #      the drivers' tx/rx counters, on both sides;
 #   3. installs the arm64 auv-fw package with dpkg -i and runs auv_fw --help;
 #   4. runs the installed auv_fw on can0 (classic CAN) for a few seconds, counts its frames on
-#      can1, and stops it with SIGTERM (it must exit 0).
+#      can1, and stops it with SIGTERM (it must exit 0);
+#   5. with the simulator in the initramfs (run.sh --sim): the closed loop, 4 x auv_fw on can0
+#      and the simulator on can1, equal to the in-process SIL bit for bit.
 # Prints "CAN VM CHECK: PASS" or "... FAIL" and exits 0 / 1.
 n=200
 fail=0
@@ -96,21 +98,44 @@ fi
 
 # The closed loop through the real driver, when the simulator was put in the initramfs
 # (run.sh --sim): the simulator on can1, one installed auv_fw per vehicle on can0 (lockstep,
-# classic CAN), compared with the in-process SIL bit for bit.
+# classic CAN), compared with the in-process SIL bit for bit. Every frame is counted on both
+# controllers, and no receive queue may have overflowed (a lost frame loses its transfer).
 if [ -x /auv_can_sil ] && echo "$help" | grep -q -- '--scenario'; then
+  secs=$(cat /closed_loop_seconds)
+  for d in can0 can1; do
+    eval "${d}_tx0=$(cat /sys/class/net/$d/statistics/tx_packets) ${d}_rx0=$(cat /sys/class/net/$d/statistics/rx_packets)"
+  done
+  pids=""
   for v in 1 2 3 4; do
     /usr/bin/auv_fw --scenario /paper.toml --vehicle $v --bus socketcan:can0 --classic \
       --lockstep --idle-exit 60 >/tmp/fw$v.log 2>&1 &
+    pids="$pids $!"
   done
   t0=$(date +%s)
-  /auv_can_sil -s /paper.toml --duration "${AUV_VM_DURATION:-10}" --bus socketcan:can1 --classic \
+  /auv_can_sil -s /paper.toml --duration "$secs" --bus socketcan:can1 --classic \
     --check-equivalence >/tmp/sil.log 2>&1
   rc=$?
-  wait
-  say "closed loop, simulator on can1 and 4 x auv_fw on can0 (classic CAN, 1 Mbit/s), $(($(date +%s) - t0)) s: auv_can_sil exit $rc"
-  grep -E "equivalence" /tmp/sil.log | sed 's/^/can_vm_arm64:   /'
-  for v in 1 2 3 4; do sed 's/^/can_vm_arm64:   /' /tmp/fw$v.log | tail -1; done
-  say "frames: can0 tx_packets=$(cat /sys/class/net/can0/statistics/tx_packets) rx_packets=$(cat /sys/class/net/can0/statistics/rx_packets), can1 tx_packets=$(cat /sys/class/net/can1/statistics/tx_packets) rx_packets=$(cat /sys/class/net/can1/statistics/rx_packets)"
+  fw_rc=0
+  for p in $pids; do wait $p || fw_rc=1; done
+  say "closed loop: simulator on can1, 4 x installed auv_fw on can0 (classic CAN, 1 Mbit/s), $secs s of mission in $(($(date +%s) - t0)) s: auv_can_sil exit $rc, auv_fw exits $([ $fw_rc -eq 0 ] && echo 0 || echo non-zero)"
+  c0tx=$(($(cat /sys/class/net/can0/statistics/tx_packets) - can0_tx0))
+  c0rx=$(($(cat /sys/class/net/can0/statistics/rx_packets) - can0_rx0))
+  c1tx=$(($(cat /sys/class/net/can1/statistics/tx_packets) - can1_tx0))
+  c1rx=$(($(cat /sys/class/net/can1/statistics/rx_packets) - can1_rx0))
+  say "closed loop frames: can0 (auv_fw) tx_packets +$c0tx, can1 (simulator) rx_packets +$c1rx; can1 tx_packets +$c1tx, can0 rx_packets +$c0rx"
+  grep -E "frames sent by the simulator|simulator bus" /tmp/sil.log | sed 's/^ */can_vm_arm64:   /'
+  for v in 1 2 3 4; do
+    steps=$(grep -o 'steps=[0-9]*' /tmp/fw$v.log | head -1)
+    drops=$(sed -n 's/.*dropped://p' /tmp/fw$v.log | tr ' ' '\n' | awk -F= '$2 > 0' | tr '\n' ' ')
+    bus=$(sed -n 's/^auv_fw vehicle [0-9]* bus: //p' /tmp/fw$v.log)
+    say "  vehicle $v: $steps, bus $bus, decoder drops: ${drops:-none}"
+    [ -z "$drops" ] || bad "vehicle $v dropped frames: $drops"
+    echo "$bus" | grep -q 'rx_overflow=0$' || bad "vehicle $v: its receive queue overflowed ($bus)"
+  done
+  grep -E "^equivalence" /tmp/sil.log | sed 's/^/can_vm_arm64: closed loop /'
+  [ "$c0tx" -eq "$c1rx" ] && [ "$c1tx" -eq "$c0rx" ] || bad "closed loop: frame counts differ between the controllers"
+  grep -q 'rx overflow 0$' /tmp/sil.log || bad "the simulator's receive queue overflowed"
+  [ $fw_rc -eq 0 ] || { tail -3 /tmp/fw*.log; bad "an auv_fw process did not exit 0"; }
   grep -q 'equivalence: identical' /tmp/sil.log || { tail -5 /tmp/sil.log; bad "closed loop not identical to the in-process SIL"; }
 fi
 

@@ -7,9 +7,12 @@
 # libraries), dpkg for arm64, and the arm64 auv-fw package, which the guest installs with
 # `dpkg -i` before running guest_check.sh. Exit status: guest_check.sh's.
 #
-#   scripts/can_vm_arm64/run.sh [--workdir DIR] [--timeout S] [--sim AUV_CAN_SIL] DEB
-# With --sim (an arm64 auv_can_sil), the guest also runs the closed loop: the simulator on can1,
-# one installed auv_fw per vehicle on can0, checked against the in-process SIL.
+#   scripts/can_vm_arm64/run.sh [--workdir DIR] [--timeout S] [--sim AUV_CAN_SIL [--seconds S]]
+#                               [--guest-check SCRIPT] [--add FILE]... DEB
+# With --sim (an arm64 auv_can_sil), the guest also runs the closed loop for S mission seconds
+# (default 4): the simulator on can1, one installed auv_fw per vehicle on can0, checked against
+# the in-process SIL. --guest-check replaces guest_check.sh (e.g. for a measurement); --add
+# puts a file into the guest's / .
 #   e.g. scripts/can_vm_arm64/run.sh build/deb/auv-fw_0.1.0_arm64.deb
 #
 # Only Debian packages: the arm64 ones are fetched with apt-get download (needs the arm64
@@ -20,18 +23,25 @@ set -euo pipefail
 
 here=$(cd "$(dirname "$0")" && pwd)
 repo=$(cd "$here/../.." && pwd)
+source "$repo/scripts/vm_initramfs.sh"
 workdir=${AUV_VM_DIR:-$repo/build/can_vm_arm64}
 timeout_s=600
 sim=""
+seconds=4
+check=$here/guest_check.sh
+extra=()
 while [[ $# -gt 0 ]]; do
   case $1 in
     --sim) sim=$2; shift 2 ;;
+    --seconds) seconds=$2; shift 2 ;;
+    --guest-check) check=$2; shift 2 ;;
+    --add) extra+=("$2"); shift 2 ;;
     --workdir) workdir=$2; shift 2 ;;
     --timeout) timeout_s=$2; shift 2 ;;
     *) break ;;
   esac
 done
-deb=${1:?usage: $0 [--workdir DIR] [--timeout S] AUV_FW_ARM64_DEB}
+deb=${1:?usage: $0 [--workdir DIR] [--timeout S] [--sim AUV_CAN_SIL [--seconds S]] AUV_FW_ARM64_DEB}
 [[ -f $deb ]] || { echo "error: $deb not found (packaging/build_deb.sh build/linux-arm64 arm64)" >&2; exit 2; }
 [[ $(dpkg-deb -f "$deb" Architecture) == arm64 ]] || { echo "error: $deb is not an arm64 package" >&2; exit 2; }
 for tool in qemu-system-aarch64 dpkg-deb cpio apt-get modinfo gzip; do
@@ -43,82 +53,34 @@ sysroot=/usr/aarch64-linux-gnu/lib
 mkdir -p "$workdir/debs"
 
 # 1. The arm64 packages: the kernel linux-image-arm64 points to, busybox, iproute2, can-utils,
-#    dpkg, and the libraries they link.
-kernel_pkg() { apt-cache depends linux-image-arm64:arm64 2>/dev/null | awk '/Depends: linux-image-[0-9]/{sub(":arm64","",$2); print $2; exit}'; }
-pkg=$(kernel_pkg)
-if [[ -z $pkg ]]; then
-  if ! dpkg --print-foreign-architectures | grep -qx arm64; then dpkg --add-architecture arm64 || true; fi
-  apt-get update -qq >/dev/null 2>&1 || true
-  pkg=$(kernel_pkg)
-fi
-if [[ -z $pkg ]]; then
-  cached=$(ls "$workdir"/debs/linux-image-*-arm64_*.deb 2>/dev/null | head -1 || true)
-  [[ -n $cached ]] && pkg=$(basename "$cached" | sed 's/_.*//')
-fi
-[[ -n $pkg ]] || { echo "error: apt-cache knows no linux-image-arm64:arm64 (dpkg --add-architecture arm64; apt-get update)" >&2; exit 2; }
-kver=${pkg#linux-image-}
+#    dpkg, and the libraries they link (scripts/vm_initramfs.sh).
+vm_kernel arm64 "$workdir/debs"
+pkg=$vm_pkg
+vmlinuz=$vm_vmlinuz
 userland=(busybox-static iproute2 can-utils dpkg libbpf1 libbsd0 libmd0 libcap2 libelf1 zlib1g
           libzstd1 libmnl0 libbz2-1.0 liblzma5 libselinux1 libpcre2-8-0 tar libacl1)
-fetch() {
-  local p=$1
-  if ! ls "$workdir/debs/${p}"_*_arm64.deb >/dev/null 2>&1; then
-    (cd "$workdir/debs" && apt-get download "$p:arm64" >/dev/null 2>&1) ||
-      { echo "error: apt-get download $p:arm64 failed" >&2; exit 2; }
-  fi
-  ls "$workdir/debs/${p}"_*_arm64.deb | head -1
-}
-kdir=$workdir/$pkg
-if [[ ! -f $kdir/.extracted ]]; then
-  rm -rf "$kdir"
-  dpkg-deb -x "$(fetch "$pkg")" "$kdir"
-  touch "$kdir/.extracted"
-fi
-vmlinuz=$kdir/boot/vmlinuz-$kver
-moddir=$kdir/lib/modules/$kver
-[[ -f $vmlinuz && -d $moddir ]] || { echo "error: $pkg has no vmlinuz/modules" >&2; exit 2; }
-
 root=$workdir/initramfs
 rm -rf "$root"
 mkdir -p "$root"/{bin,sbin,proc,sys,dev,tmp,run,lib/modules,var/lib/dpkg/info,var/lib/dpkg/updates,etc}
-for p in "${userland[@]}"; do dpkg-deb -x "$(fetch "$p")" "$root"; done
+for p in "${userland[@]}"; do dpkg-deb -x "$(vm_fetch arm64 "$p" "$workdir/debs")" "$root"; done
 # busybox-static ships bin/busybox; it is also the /bin/sh that maintainer scripts run with.
 [[ -e $root/bin/sh ]] || ln -s busybox "$root/bin/sh"
 cp -a "$sysroot"/ld-linux-aarch64.so.1 "$sysroot"/libc.so.6 "$sysroot"/libm.so.6 \
   "$sysroot"/libresolv.so.2 "$root/lib/"
 rm -rf "$root/usr/share/doc" "$root/usr/share/man" "$root/usr/share/locale" "$root/usr/lib/aarch64-linux-gnu/tc"
 
-# 2. Modules and their dependencies (modinfo; dependencies first), unpacked for busybox insmod.
-declare -A seen=()
-order=()
-find_module() { find "$moddir/kernel" -name "$1.ko" -o -name "$1.ko.xz" -o -name "$1.ko.zst" -o -name "$1.ko.gz" | head -1; }
-add_module() {
-  local name=$1 path deps d
-  [[ -n ${seen[$name]:-} ]] && return
-  seen[$name]=1
-  path=$(find_module "$name")
-  [[ -n $path ]] || { echo "error: module $name not in $pkg" >&2; exit 2; }
-  deps=$(modinfo -F depends "$path" | tr ',' ' ')
-  for d in $deps; do add_module "$d"; done
-  order+=("$path")
-}
-for m in can can-raw can-dev sja1000 kvaser_pci; do add_module "$m"; done
-: >"$root/modules.order"
-for path in "${order[@]}"; do
-  base=$(basename "$path")
-  case $base in
-    *.ko.xz) xz -dc "$path" >"$root/lib/modules/${base%.xz}"; base=${base%.xz} ;;
-    *.ko.zst) zstd -qdc "$path" >"$root/lib/modules/${base%.zst}"; base=${base%.zst} ;;
-    *.ko.gz) gzip -dc "$path" >"$root/lib/modules/${base%.gz}"; base=${base%.gz} ;;
-    *) cp "$path" "$root/lib/modules/$base" ;;
-  esac
-  echo "$base" >>"$root/modules.order"
-done
+# 2. The CAN modules and their dependencies.
+vm_modules "$root" can can-raw can-dev sja1000 kvaser_pci
 
 # 3. The package to install, the check to run, and dpkg's database with libc6 (which the
 #    initramfs carries from the cross sysroot) marked installed.
 cp "$deb" "$root/auv-fw.deb"
-if [[ -n $sim ]]; then install -m 0755 "$sim" "$root/auv_can_sil"; fi
-cp "$here/guest_check.sh" "$root/guest_check.sh"
+if [[ -n $sim ]]; then
+  install -m 0755 "$sim" "$root/auv_can_sil"
+  echo "$seconds" >"$root/closed_loop_seconds"
+fi
+cp "$check" "$root/guest_check.sh"
+for f in "${extra[@]}"; do cp "$f" "$root/"; done
 # A scenario for the vehicle program's parameter upload, while its command line still takes one.
 if [[ -f $repo/sim_host/scenarios/paper.toml ]]; then cp "$repo/sim_host/scenarios/paper.toml" "$root/"; fi
 cat >"$root/var/lib/dpkg/status" <<STATUS
@@ -161,7 +123,7 @@ sync
 poweroff -f
 INIT
 chmod +x "$root/init"
-(cd "$root" && find . | cpio -o -H newc --quiet | gzip -1) >"$workdir/initramfs.gz"
+vm_pack "$root" "$workdir/initramfs.gz"
 
 # 4. Boot: two Kvaser PCI boards (one SJA1000 channel each) on one emulated CAN bus.
 log=$workdir/console.log
@@ -173,6 +135,6 @@ timeout "$timeout_s" qemu-system-aarch64 -M virt -cpu cortex-a57 -m 768 -smp 1 -
   -device kvaser_pci,canbus=canbus0 -device kvaser_pci,canbus=canbus0 \
   </dev/null 2>&1 | tee "$log" || true
 echo "can_vm_arm64: $(($(date +%s) - start)) s from boot to power-off ($pkg)"
-rc=$(tr -d '\r' <"$log" | sed -n 's/^CAN_VM_EXIT=\([0-9]*\).*/\1/p' | tail -1)
+rc=$(vm_exit_status "$log" CAN_VM_EXIT)
 [[ -n $rc ]] || { echo "error: the VM did not report an exit status (see $log)" >&2; exit 98; }
 exit "$rc"

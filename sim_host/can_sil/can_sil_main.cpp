@@ -197,6 +197,9 @@ int main(int argc, char** argv) {
     std::cout << "  frames sent by the simulator " << result.frames_sent << ", received "
               << result.frames_received << ", dropped by its decoder " << result.sim_drops.total()
               << "; wall time " << wall << " s\n";
+    std::cout << "  simulator bus: tx " << result.bus.tx << ", rx " << result.bus.rx
+              << ", tx timeouts " << result.bus.tx_timeout << ", rx overflow "
+              << result.bus.rx_overflow << "\n";
     if (!result.status.empty()) {
       const auto& last = result.status.back();
       for (std::size_t i = 0; i < last.size(); ++i) {

@@ -131,6 +131,10 @@ class CanTransport final : public Transport {
     decoder_->listen_none();
     decoder_->listen(can::MessageKind::kForceCommand, 0xFFFF);
     decoder_->listen(can::MessageKind::kControllerStatus, 0xFFFF);
+    // Only force commands and status frames into the simulator's receive queue.
+    const hal::CanFilter accept[] = {{can::can_id(can::MessageKind::kForceCommand, 0), 0x7F0},
+                                     {can::can_id(can::MessageKind::kControllerStatus, 0), 0x7F0}};
+    bus_.set_filters(accept, 2);
   }
 
   void tick(std::uint64_t k, time_us t) override {
@@ -189,6 +193,7 @@ class CanTransport final : public Transport {
       drain();
     }
     res_.sim_drops = decoder_->drops();
+    res_.bus = bus_.stats();
   }
 
  private:

@@ -47,6 +47,7 @@ struct CanSilResult {
   std::vector<std::vector<ControllerStatusMsg>> status;
   std::uint64_t frames_sent = 0, frames_received = 0;
   can::DropCounters sim_drops;  // what the simulator's own decoder dropped
+  hal::BusStats bus;            // the simulator's bus backend (rx_overflow: frames lost)
 };
 
 // AppConfig of vehicle i from the scenario (the same ControllerConfig as run_sil).
