@@ -6,6 +6,7 @@
 #include <limits>
 #include <vector>
 
+#include "firmware/app/app_driver.hpp"
 #include "firmware/app/vehicle_app.hpp"
 #include "firmware/protocol/bus_codec.hpp"
 #include "sim_host/can_sil/can_sil_runner.hpp"
@@ -370,4 +371,27 @@ TEST_CASE("app: a failed init leaves the app not ready") {
   REQUIRE(b.app.init(c) != Status::kOk);
   b.app.step(b.t);
   REQUIRE(b.app.outbox_size() == 0);
+}
+
+TEST_CASE(
+    "app: acceptance filters pass exactly the vehicle's ids (sync, its commands and nav, "
+    "trajectories)") {
+  const sim::Scenario s = paper();
+  Bench b(sim::app_config(s, 1, can::FrameMode::kClassic));  // vehicle 2 (index 1)
+  hal::CanFilter f[kAcceptanceFilters];
+  acceptance_filters(b.app, f);
+  std::size_t passed = 0;
+  for (std::uint32_t id = 0; id <= 0x7FF; ++id) {
+    const bool expected = id == 0x010 || id == 0x018 || id == 0x021 || id == 0x031 || id == 0x101 ||
+                          id == 0x111 || (id & 0x7F0) == 0x200;
+    INFO("id 0x" << std::hex << id);
+    REQUIRE(hal::passes(f, kAcceptanceFilters, id) == expected);
+    passed += expected ? 1 : 0;
+  }
+  REQUIRE(passed == 6 + 16);
+  // Everything the decoder listens to passes: the neighbours' trajectories among them.
+  for (std::uint8_t k = 0; k < b.app.config().controller.neighbours.count; ++k) {
+    const std::uint8_t n = b.app.config().controller.neighbours.index[k];
+    REQUIRE(hal::passes(f, kAcceptanceFilters, can::can_id(can::MessageKind::kTrajectory, n)));
+  }
 }
