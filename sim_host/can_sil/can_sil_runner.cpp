@@ -131,10 +131,14 @@ class CanTransport final : public Transport {
     decoder_->listen_none();
     decoder_->listen(can::MessageKind::kForceCommand, 0xFFFF);
     decoder_->listen(can::MessageKind::kControllerStatus, 0xFFFF);
-    // Only force commands and status frames into the simulator's receive queue.
-    const hal::CanFilter accept[] = {{can::can_id(can::MessageKind::kForceCommand, 0), 0x7F0},
-                                     {can::can_id(can::MessageKind::kControllerStatus, 0), 0x7F0}};
-    bus_.set_filters(accept, 2);
+    // Only force commands and status frames into the simulator's receive queue, unless the
+    // log is to hold every frame on the bus (the vehicles' trajectories too).
+    if (opt_.log_path.empty()) {
+      const hal::CanFilter accept[] = {
+          {can::can_id(can::MessageKind::kForceCommand, 0), 0x7F0},
+          {can::can_id(can::MessageKind::kControllerStatus, 0), 0x7F0}};
+      bus_.set_filters(accept, 2);
+    }
   }
 
   void tick(std::uint64_t k, time_us t) override {
