@@ -79,6 +79,7 @@ struct RunInfo {
   auv::rt::LoopStats loop{};
   std::uint64_t watchdog_kicks = 0;
   int stop_signal = 0;
+  auv::hal::BusStats bus{};
 };
 
 void print_summary(const auv::VehicleApp& app, int vehicle, const RunInfo& info) {
@@ -102,6 +103,14 @@ void print_summary(const auv::VehicleApp& app, int vehicle, const RunInfo& info)
                static_cast<unsigned long long>(info.watchdog_kicks), c.tx_timeouts, c.tx_errors,
                app.control_perf().min_us, app.control_perf().mean_us(), app.control_perf().max_us,
                info.stop_signal, drops.c_str());
+}
+
+// The bus backend's counters: a receive queue that overflowed (rx_overflow) lost frames.
+void print_bus(const auv::hal::BusStats& b, int vehicle) {
+  std::fprintf(stderr, "auv_fw vehicle %d bus: tx=%llu rx=%llu tx_timeout=%llu rx_overflow=%llu\n",
+               vehicle, static_cast<unsigned long long>(b.tx),
+               static_cast<unsigned long long>(b.rx), static_cast<unsigned long long>(b.tx_timeout),
+               static_cast<unsigned long long>(b.rx_overflow));
 }
 
 // Writes every frame the firmware sends into the --out-log file (a LockstepDriver tap).
@@ -381,10 +390,14 @@ int main(int argc, char** argv) {
     rc = o.lockstep
              ? run_lockstep_loop(bus, *app, o, sd, out_log.is_open() ? &out_log : nullptr, &info)
              : run_periodic_loop(bus, *app, o, sd, out_log.is_open() ? &out_log : nullptr, &info);
+    info.bus = bus.stats();
     sd.stopping();
   });
   if (!opened) return fail(kExitInterface, bus_error);
   info.stop_signal = auv::rt::stop_signal();
-  if (ran && (!o.quiet || rc != 0)) print_summary(*app, vehicle, info);
+  if (ran && (!o.quiet || rc != 0)) {
+    print_summary(*app, vehicle, info);
+    print_bus(info.bus, vehicle);
+  }
   return rc;
 }
