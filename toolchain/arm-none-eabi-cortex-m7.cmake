@@ -18,10 +18,13 @@ if(NOT DEFINED AUV_M7_FPU)
   set(AUV_M7_FPU fpv5-d16)
 endif()
 set(AUV_CPU_FLAGS "-mcpu=cortex-m7 -mfpu=${AUV_M7_FPU} -mfloat-abi=hard -mthumb")
+# The vehicle's CAN decoder sized for the one vehicle it serves (firmware/protocol/transfer.hpp:
+# a reassembly session per id VehicleApp listens to, not 40 for any traffic).
+set(AUV_MCU_DEFINES "-DAUV_CAN_VEHICLE_DECODER=1")
 # -fstack-usage: a .su file of frame sizes per object, for the static stack bound
 # (tests/target/step_report.py).
-set(CMAKE_C_FLAGS_INIT "${AUV_CPU_FLAGS} -ffunction-sections -fdata-sections -fstack-usage")
-set(CMAKE_CXX_FLAGS_INIT "${AUV_CPU_FLAGS} -ffunction-sections -fdata-sections -fstack-usage")
+set(CMAKE_C_FLAGS_INIT "${AUV_CPU_FLAGS} ${AUV_MCU_DEFINES} -ffunction-sections -fdata-sections -fstack-usage")
+set(CMAKE_CXX_FLAGS_INIT "${AUV_CPU_FLAGS} ${AUV_MCU_DEFINES} -ffunction-sections -fdata-sections -fstack-usage")
 # Our own reset handler (no crt0); newlib-nano for libm; unused sections dropped.
 set(CMAKE_EXE_LINKER_FLAGS_INIT
     "${AUV_CPU_FLAGS} -nostartfiles --specs=nano.specs --specs=nosys.specs -Wl,--gc-sections")

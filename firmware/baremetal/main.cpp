@@ -105,7 +105,10 @@ struct CompareHook {
     (void)t;
 #endif
   }
-  void before_step(std::size_t k) {
+  // Every frame may be the TimeSync that steps the app: the measured step runs from the
+  // driver's hand-over of that frame (its decode, the step, the outbox sent) to its return.
+  // The plugin and the cycle count restart at each frame and keep only those that stepped.
+  void before_frame(std::size_t k) {
     auv_step_begin(static_cast<std::uint32_t>(k));
     if (g_dwt.present()) cycles_begin = g_dwt.cycles();
   }
@@ -204,7 +207,8 @@ extern "C" int firmware_main() {
   bus.set_sink(count_sent, &sent);
 
   CompareHook hook{&g_rec, &cfg};
-  const std::size_t steps = baremetal::run_replay(g_app, bus, hook);
+  LockstepDriver<hal::ReplayCanBus> driver(g_app, bus);
+  const std::size_t steps = baremetal::run_replay(driver, bus, hook);
 
   semihost_print("replay: ");
   semihost_print(g_rec.description);

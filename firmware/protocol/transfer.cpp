@@ -65,7 +65,8 @@ std::size_t make_frames(std::uint16_t id, std::uint8_t transfer_id, FrameMode mo
   return count;
 }
 
-void Reassembler::reset() {
+template <std::size_t L, std::size_t S>
+void BasicReassembler<L, S>::reset() {
   for (Session& s : sessions_) {
     s.used = false;
     s.in_progress = false;
@@ -78,18 +79,30 @@ void Reassembler::reset() {
   abandoned_ = 0;
 }
 
-void Reassembler::commit() {
+template <std::size_t L, std::size_t S>
+void BasicReassembler<L, S>::commit() {
   if (completed_ == nullptr) return;
   completed_->have_last = true;
   completed_->last_transfer_id = completed_tid_;
   completed_ = nullptr;
 }
 
-Reassembler::Session* Reassembler::session_for(std::uint16_t id, std::uint64_t now_us) {
-  Session* free_slot = nullptr;
-  Session* oldest_idle = nullptr;
+template <std::size_t L, std::size_t S>
+typename BasicReassembler<L, S>::Session* BasicReassembler<L, S>::session_for(std::uint16_t id,
+                                                                             std::uint64_t now_us) {
+  // A message without a repeated group fits a small session; unknown ids are treated as large.
+  MessageKind kind{};
+  std::uint8_t vehicle = 0;
+  const bool small = S > 0 && classify_id(id, &kind, &vehicle) && message_def(kind).group == nullptr;
   for (Session& s : sessions_) {
     if (s.used && s.id == id) return &s;
+  }
+  // Small ids: the small pool first, then the large one; large ids: the large pool only.
+  Session* free_slot = nullptr;
+  Session* oldest_idle = nullptr;
+  const std::size_t first = small ? L : 0;
+  for (std::size_t n = 0; n < (small ? L + S : L); ++n) {
+    Session& s = sessions_[(first + n) % (L + S)];
     if (!s.used) {
       if (free_slot == nullptr) free_slot = &s;
     } else if (now_us - s.last_us > kTimeoutUs &&
@@ -108,8 +121,10 @@ Reassembler::Session* Reassembler::session_for(std::uint16_t id, std::uint64_t n
   return s;
 }
 
-Reassembler::Result Reassembler::accept(const CanFrame& f, std::uint64_t now_us,
-                                        DropReason* reason) {
+template <std::size_t L, std::size_t S>
+typename BasicReassembler<L, S>::Result BasicReassembler<L, S>::accept(const CanFrame& f,
+                                                                      std::uint64_t now_us,
+                                                                      DropReason* reason) {
   auto drop = [&](DropReason r) {
     *reason = r;
     return Result::kDropped;
@@ -145,11 +160,11 @@ Reassembler::Result Reassembler::accept(const CanFrame& f, std::uint64_t now_us,
     }
     s->ignoring = false;
     if (end) {  // single-frame transfer
-      if (data_len > kMaxTransferBytes) return drop(DropReason::kOverflow);
+      if (data_len > capacity(s)) return drop(DropReason::kOverflow);
       completed_ = s;
       completed_tid_ = tid;
-      std::memcpy(s->buf.data(), f.data.data(), data_len);
-      payload_ = s->buf.data();
+      std::memcpy(buffer(s), f.data.data(), data_len);
+      payload_ = buffer(s);
       payload_size_ = data_len;
       return Result::kComplete;
     }
@@ -157,7 +172,7 @@ Reassembler::Result Reassembler::accept(const CanFrame& f, std::uint64_t now_us,
     s->transfer_id = tid;
     s->start_us = now_us;
     s->next_toggle = false;
-    std::memcpy(s->buf.data(), f.data.data(), data_len);
+    std::memcpy(buffer(s), f.data.data(), data_len);
     s->size = static_cast<std::uint16_t>(data_len);
     return Result::kInProgress;
   }
@@ -176,11 +191,11 @@ Reassembler::Result Reassembler::accept(const CanFrame& f, std::uint64_t now_us,
   // With one toggle bit a frame whose toggle equals the previous one is a repeat of it (or a
   // frame from further on, which then also fails the CRC): drop the frame, keep the transfer.
   if (toggle != s->next_toggle) return drop(DropReason::kDuplicate);
-  if (s->size + data_len > kMaxTransferBytes) {
+  if (s->size + data_len > capacity(s)) {
     s->in_progress = false;
     return drop(DropReason::kOverflow);
   }
-  std::memcpy(s->buf.data() + s->size, f.data.data(), data_len);
+  std::memcpy(buffer(s) + s->size, f.data.data(), data_len);
   s->size = static_cast<std::uint16_t>(s->size + data_len);
   s->next_toggle = !s->next_toggle;
   s->last_us = now_us;
@@ -188,12 +203,17 @@ Reassembler::Result Reassembler::accept(const CanFrame& f, std::uint64_t now_us,
 
   s->in_progress = false;
   if (s->size < 3) return drop(DropReason::kMalformed);
-  if (crc16(s->buf.data(), s->size) != 0) return drop(DropReason::kCrc);  // CRC residue is 0
+  if (crc16(buffer(s), s->size) != 0) return drop(DropReason::kCrc);  // CRC residue is 0
   completed_ = s;
   completed_tid_ = tid;
-  payload_ = s->buf.data();
+  payload_ = buffer(s);
   payload_size_ = s->size - 2u;
   return Result::kComplete;
 }
+
+template class BasicReassembler<GeneralReassembler::kLargeSessions,
+                                GeneralReassembler::kSmallSessions>;
+template class BasicReassembler<VehicleReassembler::kLargeSessions,
+                                VehicleReassembler::kSmallSessions>;
 
 }  // namespace auv::can

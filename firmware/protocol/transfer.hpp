@@ -93,15 +93,37 @@ struct DropCounters {
   }
 };
 
+// Largest payload of a message without a repeated group (every kind but the trajectory), and
+// the reassembly buffer such a transfer needs (payload, CRC, one frame of padding).
+constexpr std::size_t max_fixed_payload_bytes() {
+  std::size_t m = 0;
+  for (const MessageDef& d : kCatalogue) {
+    if (d.group == nullptr && d.fixed_bytes > m) m = d.fixed_bytes;
+  }
+  return m;
+}
+inline constexpr std::size_t kMaxFixedTransferBytes = max_fixed_payload_bytes() + 2 + kFdMaxLen;
+
 // Reassembles transfers per CAN id. A completed transfer's payload (padding included, CRC
 // removed) is valid until the next call to accept(). Its transfer id becomes the one later
 // repeats are compared with only when the caller commit()s it (after the payload decoded), so a
 // short or undecodable frame on a node's id cannot make that node's next real transfer look
 // like a duplicate.
-class Reassembler {
+//
+// One session per CAN id, in two pools sized at compile time: LargeSessions with a buffer for
+// the largest transfer (kMaxTransferBytes: any message, the trajectory included) and
+// SmallSessions with one for the messages without a repeated group (kMaxFixedTransferBytes).
+// An id of a message without a group takes a small session while one is free, else a large one;
+// a trajectory id only a large one. Out of sessions (none free, none idle for kTimeoutUs), a
+// frame is dropped as kNoSession.
+template <std::size_t LargeSessions, std::size_t SmallSessions>
+class BasicReassembler {
  public:
-  static constexpr std::size_t kSessions = 40;
+  static constexpr std::size_t kLargeSessions = LargeSessions;
+  static constexpr std::size_t kSmallSessions = SmallSessions;
+  static constexpr std::size_t kSessions = LargeSessions + SmallSessions;
   static constexpr std::uint64_t kTimeoutUs = 2000000;  // Cyphal's default transfer-id timeout
+  static_assert(LargeSessions > 0, "trajectories need at least one large session");
 
   enum class Result : std::uint8_t { kComplete, kInProgress, kDropped };
 
@@ -135,16 +157,45 @@ class Reassembler {
     std::uint16_t size = 0;
     std::uint64_t start_us = 0;
     std::uint64_t last_us = 0;  // last activity, for eviction and the duplicate window
-    std::array<std::uint8_t, kMaxTransferBytes> buf{};
   };
+  // sessions_[0, LargeSessions) own large_buf_, the rest small_buf_ (an index, not a pointer:
+  // the object stays copyable).
+  std::uint8_t* buffer(const Session* s) {
+    const std::size_t k = static_cast<std::size_t>(s - sessions_.data());
+    return k < LargeSessions ? large_buf_[k].data() : small_buf_[k - LargeSessions].data();
+  }
+  std::size_t capacity(const Session* s) const {
+    return static_cast<std::size_t>(s - sessions_.data()) < LargeSessions
+               ? kMaxTransferBytes
+               : kMaxFixedTransferBytes;
+  }
   Session* session_for(std::uint16_t id, std::uint64_t now_us);
 
   std::array<Session, kSessions> sessions_{};
+  std::array<std::array<std::uint8_t, kMaxTransferBytes>, LargeSessions> large_buf_{};
+  std::array<std::array<std::uint8_t, kMaxFixedTransferBytes>, SmallSessions> small_buf_{};
   Session* completed_ = nullptr;  // the session accept() just completed, until commit()
   std::uint8_t completed_tid_ = 0;
   const std::uint8_t* payload_ = nullptr;
   std::size_t payload_size_ = 0;
   std::uint32_t abandoned_ = 0;
 };
+
+// The general reassembler (the SIL's decoders, tools, monitors: any traffic): 40 large sessions.
+using GeneralReassembler = BasicReassembler<40, 0>;
+// The one a vehicle's decoder needs (VehicleApp::init listens to the TimeSync, the leader
+// reference, its own mode, parameter, pose and velocity ids, and its neighbours' trajectories):
+// a large session per neighbour and a small one per other id.
+inline constexpr std::size_t kVehicleFixedIds = 6;
+using VehicleReassembler = BasicReassembler<kMaxNeighbours, kVehicleFixedIds>;
+
+// The decoder's reassembler: sized for one vehicle where the build says so (AUV_CAN_VEHICLE_DECODER,
+// the MCU images: a third of a kilobyte per session instead of 40 of almost a kilobyte each),
+// else the general one.
+#if defined(AUV_CAN_VEHICLE_DECODER)
+using Reassembler = VehicleReassembler;
+#else
+using Reassembler = GeneralReassembler;
+#endif
 
 }  // namespace auv::can

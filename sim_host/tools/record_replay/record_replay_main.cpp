@@ -68,7 +68,7 @@ struct CheckHook {
   double worst = 0;
   double sum_err2 = 0, sum_tau2 = 0;  // over all steps and axes
   void at_instant(std::uint64_t) {}
-  void before_step(std::size_t) {}
+  void before_frame(std::size_t) {}
   void after_step(std::size_t k, const auv::VehicleApp& app) {
     const auv::Vec5& tau = app.last_output().command.tau;
     for (int a = 0; a < 5; ++a) {
@@ -111,8 +111,9 @@ int replay_only(const std::string& path) {
     return 1;
   }
   auv::hal::ReplayCanBus bus(rec.frames, rec.frames_size);
+  auv::LockstepDriver<auv::hal::ReplayCanBus> driver(*app, bus);
   CheckHook hook{&expected};
-  const std::size_t steps = auv::baremetal::run_replay(*app, bus, hook);
+  const std::size_t steps = auv::baremetal::run_replay(driver, bus, hook);
   const double n = static_cast<double>(5 * steps);
   std::printf(
       "%s (%s) replayed by the %s build: %zu steps, max |d tau| = %.3e N, rms |d tau| = %.3e N, "
@@ -216,8 +217,9 @@ int main(int argc, char** argv) {
     auto app = std::make_unique<auv::VehicleApp>();
     if (app->init(cfg) != auv::Status::kOk) throw std::runtime_error("VehicleApp::init failed");
     auv::hal::ReplayCanBus bus(table.data(), table.size());
+    auv::LockstepDriver<auv::hal::ReplayCanBus> driver(*app, bus);
     CheckHook hook{&expected};
-    const std::size_t steps = auv::baremetal::run_replay(*app, bus, hook);
+    const std::size_t steps = auv::baremetal::run_replay(driver, bus, hook);
     if (steps != expected.size() || hook.first_bad != SIZE_MAX) {
       std::cerr << "auv_record_replay: replaying the recording into replay_app_config() ("
                 << "firmware/baremetal/replay_config.cpp) does not reproduce the SIL's vehicle "
