@@ -18,9 +18,13 @@ if(NOT DEFINED AUV_M7_FPU)
   set(AUV_M7_FPU fpv5-d16)
 endif()
 set(AUV_CPU_FLAGS "-mcpu=cortex-m7 -mfpu=${AUV_M7_FPU} -mfloat-abi=hard -mthumb")
-# The vehicle's CAN decoder sized for the one vehicle it serves (firmware/protocol/transfer.hpp:
-# a reassembly session per id VehicleApp listens to, not 40 for any traffic).
-set(AUV_MCU_DEFINES "-DAUV_CAN_VEHICLE_DECODER=1")
+# The MCU's memory sized for its fleet rather than the simulator's maxima (docs/targets.md):
+# the CAN decoder holds a reassembly session per id VehicleApp listens to, not 40 for any
+# traffic (firmware/protocol/transfer.hpp); at most 4 neighbours per vehicle and trajectories
+# of at most the MPC horizon, 10 samples (firmware/core/config.hpp; the paper's ring has
+# in-degree 1). A configuration beyond them is refused at start-up, a longer trajectory message
+# dropped as out of range.
+set(AUV_MCU_DEFINES "-DAUV_CAN_VEHICLE_DECODER=1 -DAUV_MAX_NEIGHBOURS=4 -DAUV_MAX_HORIZON=10")
 # -fstack-usage: a .su file of frame sizes per object, for the static stack bound
 # (tests/target/step_report.py).
 set(CMAKE_C_FLAGS_INIT "${AUV_CPU_FLAGS} ${AUV_MCU_DEFINES} -ffunction-sections -fdata-sections -fstack-usage")

@@ -3,10 +3,15 @@
 #                           paper scenario's frames for AUV 1 and checking its commands
 #   auv_baremetal_caps.elf  the same with every solver tolerance zero: each solve at its caps
 # Each gets .bin and .hex next to it (for a flasher), a map file, and stack-usage files.
+# Stack reservation: the measured high-water mark (painted, in qemu; the static worst case from
+# reset agrees within 100 B) plus the margin the RAM budget counts (25 %, at least 4 KiB),
+# rounded up to 1 KiB; step_report.py fails if the reservation falls below that.
 if(AUV_REAL_FLOAT)
   set(AUV_REPLAY_SCALAR float)
+  set(AUV_STACK_BYTES 12288)
 else()
   set(AUV_REPLAY_SCALAR double)
+  set(AUV_STACK_BYTES 16384)
 endif()
 # The recording (sim_host/tools/record_replay) as a byte array, generated at build time.
 set(AUV_REPLAY_BIN ${PROJECT_SOURCE_DIR}/tests/target/replay/paper_replay_${AUV_REPLAY_SCALAR}.bin)
@@ -21,7 +26,8 @@ function(auv_baremetal_image name)
   add_executable(${name}.elf startup.cpp main.cpp replay_config.cpp ${AUV_REPLAY_DATA})
   target_link_libraries(${name}.elf PRIVATE auv_core auv_hal auv_firmware_flags)
   target_link_options(${name}.elf PRIVATE
-    -T${CMAKE_CURRENT_SOURCE_DIR}/mps2_an500.ld -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/${name}.map)
+    -T${CMAKE_CURRENT_SOURCE_DIR}/mps2_an500.ld -Wl,--defsym=_stack_size=${AUV_STACK_BYTES}
+    -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/${name}.map)
   set_target_properties(${name}.elf PROPERTIES LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mps2_an500.ld)
   # The proof that the image never allocates: the link must not contain malloc/free/new/guards.
   add_custom_command(TARGET ${name}.elf POST_BUILD
@@ -68,7 +74,7 @@ else()
 endif()
 # RAM budget: reported, not yet enforced, until VehicleApp holds one controller and only the
 # configured scheme's workspace (docs/targets.md); pass --enforce-ram to enforce it.
-set(AUV_RAM_ENFORCE "" CACHE STRING "Set to --enforce-ram to fail the target tests on the RAM budget")
+set(AUV_RAM_ENFORCE "--enforce-ram" CACHE STRING "--enforce-ram: fail the target tests above the RAM budget (empty: report only)")
 # Instruction budgets and "no double arithmetic in a float step": reported, not yet enforced,
 # until the solver meets them (docs/targets.md); pass --enforce-steps to enforce them.
 set(AUV_STEP_ENFORCE "" CACHE STRING "Set to --enforce-steps to fail the target tests on the instruction budgets")

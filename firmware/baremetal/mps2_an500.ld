@@ -8,7 +8,9 @@ MEMORY
   RAM   (rwx) : ORIGIN = 0x20000000, LENGTH = 4M
 }
 
-_stack_size = 64K;
+/* The stack reservation: set per build by the link (firmware/baremetal/CMakeLists.txt, the
+   measured high-water mark plus margin, checked by tests/target/step_report.py). */
+_stack_size = DEFINED(_stack_size) ? _stack_size : 64K;
 
 SECTIONS
 {

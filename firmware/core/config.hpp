@@ -18,11 +18,23 @@ using real_t = float;
 using real_t = double;
 #endif
 
+// The in-degree and horizon maxima size every neighbour plan, trajectory message and
+// reassembly buffer; an MCU build may lower them to its fleet (toolchain/arm-none-eabi-cortex-m7
+// .cmake: AUV_MAX_NEIGHBOURS, AUV_MAX_HORIZON), and then refuses larger configurations and
+// longer trajectory messages.
+#ifndef AUV_MAX_NEIGHBOURS
+#define AUV_MAX_NEIGHBOURS 8
+#endif
+#ifndef AUV_MAX_HORIZON
+#define AUV_MAX_HORIZON 20
+#endif
 inline constexpr std::size_t kDof = 5;              // x, y, z, theta, psi (roll removed)
 inline constexpr std::size_t kMaxVehicles = 16;     // largest fleet a scenario may ask for
-inline constexpr std::size_t kMaxNeighbours = 8;    // largest in-degree of the formation graph
-inline constexpr std::size_t kMaxHorizon = 20;      // largest MPC horizon (samples)
-inline constexpr std::size_t kDefaultHorizon = 10;  // Table 2: T = 10 h
+inline constexpr std::size_t kMaxNeighbours = AUV_MAX_NEIGHBOURS;  // largest in-degree
+inline constexpr std::size_t kMaxHorizon = AUV_MAX_HORIZON;        // largest horizon (samples)
+inline constexpr std::size_t kDefaultHorizon = 10;                 // Table 2: T = 10 h
+static_assert(kMaxNeighbours >= 1 && kMaxHorizon >= kDefaultHorizon,
+              "the MPC schemes need one neighbour and the default horizon");
 
 using Vec5 = Eigen::Matrix<real_t, 5, 1>;
 using Mat5 = Eigen::Matrix<real_t, 5, 5>;

@@ -399,6 +399,13 @@ def main():
     if a.ram_budget and ram > a.ram_budget:
         msg = f"RAM {ram:,} B > budget {a.ram_budget:,} B"
         (failures if a.enforce_ram else todo).append(msg)
+    linked = data + bss + stack_res
+    print(f"  RAM as linked: .data + .bss + stack reserved = {linked:,} B")
+    if a.ram_budget and linked > a.ram_budget:
+        msg = f"RAM as linked {linked:,} B > budget {a.ram_budget:,} B"
+        (failures if a.enforce_ram else todo).append(msg)
+    if stack_res < hw + margin:
+        failures.append(f"stack reserved {stack_res:,} B < high-water {hw:,} + margin {margin:,} B")
 
     big = sorted(((v[1], k) for k, v in syms.items() if v[1] > 0), reverse=True)[:12]
     names = demangle([k for _s, k in big])
