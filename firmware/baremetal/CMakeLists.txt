@@ -72,11 +72,15 @@ else()
   set(AUV_WORST_BUDGET 2600000)
   set(AUV_BUDGET_ARGS --ram-budget 98304)
 endif()
-# RAM budget: reported, not yet enforced, until VehicleApp holds one controller and only the
-# configured scheme's workspace (docs/targets.md); pass --enforce-ram to enforce it.
-set(AUV_RAM_ENFORCE "--enforce-ram" CACHE STRING "--enforce-ram: fail the target tests above the RAM budget (empty: report only)")
-# Instruction budgets and "no double arithmetic in a float step": reported, not yet enforced,
-# until the solver meets them (docs/targets.md); pass --enforce-steps to enforce them.
+# Enforced by default: the RAM budget (met by both builds, docs/targets.md).
+set(AUV_RAM_ENFORCE "--enforce-ram" CACHE STRING
+  "--enforce-ram: fail the target tests above the RAM budget (empty: report only)")
+# No double arithmetic in a float step (software helpers or DP VFP instructions): not met yet
+# (the wire codec's range checks and float64 fields), reported; --enforce-float-clean enforces.
+set(AUV_FLOAT_CLEAN_ENFORCE "" CACHE STRING
+  "--enforce-float-clean: fail a float build with double arithmetic in a step (empty: report only)")
+# The instruction budgets are not met yet (docs/targets.md): reported, not enforced; pass
+# --enforce-steps to enforce them.
 set(AUV_STEP_ENFORCE "" CACHE STRING "Set to --enforce-steps to fail the target tests on the instruction budgets")
 
 find_program(AUV_QEMU_ARM qemu-system-arm)
@@ -87,10 +91,10 @@ if(AUV_QEMU_ARM AND AUV_PYTHON3 AND AUV_HOST_CC AND AUV_ARM_OBJDUMP)
   foreach(variant auv_baremetal auv_baremetal_caps)
     if(variant STREQUAL auv_baremetal)
       set(test_name baremetal_replay_qemu_mps2_an500)
-      set(extra ${AUV_BUDGET_ARGS} ${AUV_RAM_ENFORCE} ${AUV_STEP_ENFORCE})
+      set(extra ${AUV_BUDGET_ARGS} ${AUV_RAM_ENFORCE} ${AUV_FLOAT_CLEAN_ENFORCE} ${AUV_STEP_ENFORCE})
     else()
       set(test_name baremetal_solver_caps_qemu_mps2_an500)
-      set(extra --caps ${AUV_STEP_ENFORCE})
+      set(extra --caps ${AUV_FLOAT_CLEAN_ENFORCE} ${AUV_STEP_ENFORCE})
     endif()
     add_test(NAME ${test_name}
       COMMAND ${AUV_PYTHON3} ${AUV_REPORT}

@@ -28,8 +28,8 @@ using real_t = double;
 #ifndef AUV_MAX_HORIZON
 #define AUV_MAX_HORIZON 20
 #endif
-inline constexpr std::size_t kDof = 5;              // x, y, z, theta, psi (roll removed)
-inline constexpr std::size_t kMaxVehicles = 16;     // largest fleet a scenario may ask for
+inline constexpr std::size_t kDof = 5;           // x, y, z, theta, psi (roll removed)
+inline constexpr std::size_t kMaxVehicles = 16;  // largest fleet a scenario may ask for
 inline constexpr std::size_t kMaxNeighbours = AUV_MAX_NEIGHBOURS;  // largest in-degree
 inline constexpr std::size_t kMaxHorizon = AUV_MAX_HORIZON;        // largest horizon (samples)
 inline constexpr std::size_t kDefaultHorizon = 10;                 // Table 2: T = 10 h

@@ -1,5 +1,6 @@
 #include "firmware/protocol/codec.hpp"
 
+#include <array>
 #include <cstring>
 
 #include "firmware/protocol/can_frame.hpp"
@@ -156,26 +157,73 @@ namespace {
 std::uint32_t stage_field(double us_value) {
   return static_cast<std::uint32_t>(us_value);
 }
-double stage_value(std::uint32_t v) {
-  // Saturate to the field's range, rounded down to its 4 us resolution.
-  const double x = v > kStageMaxUs ? kStageMaxUs : static_cast<double>(v);
-  return static_cast<double>(static_cast<std::uint32_t>(x / kStageLsbUs)) * kStageLsbUs;
+// The status message is all unsigned integers (counters, modes, stage times in 4 us steps), so
+// it is packed from integers: exactly what encode_signal makes of the same values, without a
+// floating-point operation (a float build sends it every step without software doubles).
+constexpr std::size_t kStatusSignals = count_of(kControllerStatusSignals);
+constexpr bool status_is_unsigned() {
+  for (const SignalDef& d : kControllerStatusSignals) {
+    if (d.type != SignalType::kUnsigned || d.offset != 0 || d.min != 0) return false;
+  }
+  return true;
+}
+static_assert(status_is_unsigned(), "the integer status packer needs unsigned, unshifted signals");
+// Largest raw value of each signal (its physical maximum over its scale), at compile time.
+constexpr std::array<std::uint64_t, kStatusSignals> status_raw_max() {
+  std::array<std::uint64_t, kStatusSignals> m{};
+  for (std::size_t i = 0; i < kStatusSignals; ++i) {
+    m[i] = static_cast<std::uint64_t>(kControllerStatusSignals[i].max /
+                                      kControllerStatusSignals[i].scale);
+  }
+  return m;
+}
+constexpr std::array<std::uint64_t, kStatusSignals> kStatusRawMax = status_raw_max();
+constexpr std::uint32_t kStageLsb = static_cast<std::uint32_t>(kStageLsbUs);
+static_assert(static_cast<double>(kStageLsb) == kStageLsbUs, "stage resolution is whole us");
+constexpr bool stage_fields_alike() {
+  for (std::size_t i = 10; i < kStatusSignals; ++i) {
+    if (kStatusRawMax[i] != kStatusRawMax[10] || kControllerStatusSignals[i].scale != kStageLsbUs) {
+      return false;
+    }
+  }
+  return kStatusSignals == 19;
+}
+static_assert(stage_fields_alike(), "signals 10..18 are the nine stage times");
+// A stage time as its raw field: rounded down to the 4 us resolution, saturated to the field.
+std::uint64_t stage_raw(std::uint32_t v) {
+  const std::uint64_t raw = v / kStageLsb;
+  return raw > kStatusRawMax[10] ? kStatusRawMax[10] : raw;
 }
 }  // namespace
 
 std::size_t pack(const ControllerStatusMsg& m, std::uint8_t* buf, std::size_t cap) {
-  const double v[19] = {
-      static_cast<double>(m.stamp),           static_cast<double>(m.mode),
-      static_cast<double>(m.scheme),          static_cast<double>(m.ctrl_status),
-      static_cast<double>(m.solver_status),   static_cast<double>(m.iterations),
-      static_cast<double>(m.deadline_misses), static_cast<double>(m.frames_dropped),
-      static_cast<double>(m.nav_rx),          static_cast<double>(m.traj_rx),
-      stage_value(m.decode.min_us),           stage_value(m.decode.max_us),
-      stage_value(m.decode.mean_us),          stage_value(m.control.min_us),
-      stage_value(m.control.max_us),          stage_value(m.control.mean_us),
-      stage_value(m.publish.min_us),          stage_value(m.publish.max_us),
-      stage_value(m.publish.mean_us)};
-  return pack_fixed(message_def(MessageKind::kControllerStatus), v, buf, cap);
+  const MessageDef& d = message_def(MessageKind::kControllerStatus);
+  const std::uint64_t raw[kStatusSignals] = {m.stamp,
+                                             static_cast<std::uint64_t>(m.mode),
+                                             m.scheme,
+                                             m.ctrl_status,
+                                             m.solver_status,
+                                             m.iterations,
+                                             m.deadline_misses,
+                                             m.frames_dropped,
+                                             m.nav_rx,
+                                             m.traj_rx,
+                                             stage_raw(m.decode.min_us),
+                                             stage_raw(m.decode.max_us),
+                                             stage_raw(m.decode.mean_us),
+                                             stage_raw(m.control.min_us),
+                                             stage_raw(m.control.max_us),
+                                             stage_raw(m.control.mean_us),
+                                             stage_raw(m.publish.min_us),
+                                             stage_raw(m.publish.max_us),
+                                             stage_raw(m.publish.mean_us)};
+  if (cap < d.fixed_bytes) return 0;
+  std::memset(buf, 0, d.fixed_bytes);
+  for (std::size_t i = 0; i < kStatusSignals; ++i) {
+    if (raw[i] > kStatusRawMax[i]) return 0;  // outside the catalogue's range, as encode_signal
+    if (!put_bits(buf, d.fixed_bytes, d.signals[i].start_bit, d.signals[i].bits, raw[i])) return 0;
+  }
+  return d.fixed_bytes;
 }
 
 UnpackResult unpack(const std::uint8_t* buf, std::size_t n, ControllerStatusMsg* out) {

@@ -88,12 +88,13 @@ void BasicReassembler<L, S>::commit() {
 }
 
 template <std::size_t L, std::size_t S>
-typename BasicReassembler<L, S>::Session* BasicReassembler<L, S>::session_for(std::uint16_t id,
-                                                                             std::uint64_t now_us) {
+typename BasicReassembler<L, S>::Session* BasicReassembler<L, S>::session_for(
+    std::uint16_t id, std::uint64_t now_us) {
   // A message without a repeated group fits a small session; unknown ids are treated as large.
   MessageKind kind{};
   std::uint8_t vehicle = 0;
-  const bool small = S > 0 && classify_id(id, &kind, &vehicle) && message_def(kind).group == nullptr;
+  const bool small =
+      S > 0 && classify_id(id, &kind, &vehicle) && message_def(kind).group == nullptr;
   for (Session& s : sessions_) {
     if (s.used && s.id == id) return &s;
   }
@@ -123,8 +124,8 @@ typename BasicReassembler<L, S>::Session* BasicReassembler<L, S>::session_for(st
 
 template <std::size_t L, std::size_t S>
 typename BasicReassembler<L, S>::Result BasicReassembler<L, S>::accept(const CanFrame& f,
-                                                                      std::uint64_t now_us,
-                                                                      DropReason* reason) {
+                                                                       std::uint64_t now_us,
+                                                                       DropReason* reason) {
   auto drop = [&](DropReason r) {
     *reason = r;
     return Result::kDropped;

@@ -165,9 +165,8 @@ class BasicReassembler {
     return k < LargeSessions ? large_buf_[k].data() : small_buf_[k - LargeSessions].data();
   }
   std::size_t capacity(const Session* s) const {
-    return static_cast<std::size_t>(s - sessions_.data()) < LargeSessions
-               ? kMaxTransferBytes
-               : kMaxFixedTransferBytes;
+    return static_cast<std::size_t>(s - sessions_.data()) < LargeSessions ? kMaxTransferBytes
+                                                                          : kMaxFixedTransferBytes;
   }
   Session* session_for(std::uint16_t id, std::uint64_t now_us);
 
@@ -189,9 +188,9 @@ using GeneralReassembler = BasicReassembler<40, 0>;
 inline constexpr std::size_t kVehicleFixedIds = 6;
 using VehicleReassembler = BasicReassembler<kMaxNeighbours, kVehicleFixedIds>;
 
-// The decoder's reassembler: sized for one vehicle where the build says so (AUV_CAN_VEHICLE_DECODER,
-// the MCU images: a third of a kilobyte per session instead of 40 of almost a kilobyte each),
-// else the general one.
+// The decoder's reassembler: sized for one vehicle where the build says so
+// (AUV_CAN_VEHICLE_DECODER, the MCU images: a third of a kilobyte per session instead of 40 of
+// almost a kilobyte each), else the general one.
 #if defined(AUV_CAN_VEHICLE_DECODER)
 using Reassembler = VehicleReassembler;
 #else
