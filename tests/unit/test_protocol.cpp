@@ -744,3 +744,136 @@ TEST_CASE("Decoder::reset() equals a new decoder") {
   REQUIRE(d.accept(f[0], 0, &m));  // listening to everything again
   REQUIRE(m.force.tau == fc.tau);
 }
+
+TEST_CASE("the status message packed from integers equals the catalogue's signal encoding") {
+  // Reference: every field through encode_signal as a physical value (stage times rounded down
+  // to the 4 us resolution and saturated to the field, the documented encoding).
+  const MessageDef& d = message_def(MessageKind::kControllerStatus);
+  auto stage = [](std::uint32_t v) {
+    const double x = v > kStageMaxUs ? kStageMaxUs : static_cast<double>(v);
+    return std::floor(x / kStageLsbUs) * kStageLsbUs;
+  };
+  sim::Rng rng(7);
+  // Uniform integer in [0, hi] (hi < 2^53 + 2: exact through the double).
+  auto pick = [&](std::uint64_t hi) {
+    return static_cast<std::uint64_t>(rng.uniform() * (static_cast<double>(hi) + 1.0));
+  };
+  for (int trial = 0; trial < 200; ++trial) {
+    ControllerStatusMsg m;
+    m.stamp = pick(std::uint64_t{1} << 53);
+    m.mode = static_cast<VehicleMode>(pick(3));
+    m.scheme = static_cast<std::uint8_t>(pick(3));
+    m.ctrl_status = static_cast<std::uint8_t>(pick(255));
+    m.solver_status = static_cast<std::uint8_t>(pick(255));
+    m.iterations = static_cast<std::uint16_t>(pick(65535));
+    m.deadline_misses = static_cast<std::uint16_t>(pick(65535));
+    m.frames_dropped = static_cast<std::uint32_t>(pick(0xFFFFFFFFu));
+    m.nav_rx = static_cast<std::uint32_t>(pick(0xFFFFFFFFu));
+    m.traj_rx = static_cast<std::uint32_t>(pick(0xFFFFFFFFu));
+    StageTiming* st[3] = {&m.decode, &m.control, &m.publish};
+    for (StageTiming* s : st) {
+      // Around the saturation point half of the time, anywhere the other half.
+      const std::uint32_t hi = trial % 2 ? 300000u : 0xFFFFFFFFu;
+      s->min_us = static_cast<std::uint32_t>(pick(hi));
+      s->max_us = static_cast<std::uint32_t>(pick(hi));
+      s->mean_us = static_cast<std::uint32_t>(pick(hi));
+    }
+    const double v[19] = {static_cast<double>(m.stamp),
+                          static_cast<double>(m.mode),
+                          static_cast<double>(m.scheme),
+                          static_cast<double>(m.ctrl_status),
+                          static_cast<double>(m.solver_status),
+                          static_cast<double>(m.iterations),
+                          static_cast<double>(m.deadline_misses),
+                          static_cast<double>(m.frames_dropped),
+                          static_cast<double>(m.nav_rx),
+                          static_cast<double>(m.traj_rx),
+                          stage(m.decode.min_us),
+                          stage(m.decode.max_us),
+                          stage(m.decode.mean_us),
+                          stage(m.control.min_us),
+                          stage(m.control.max_us),
+                          stage(m.control.mean_us),
+                          stage(m.publish.min_us),
+                          stage(m.publish.max_us),
+                          stage(m.publish.mean_us)};
+    std::uint8_t want[64] = {};
+    for (std::uint8_t i = 0; i < d.signal_count; ++i) {
+      REQUIRE(encode_signal(d.signals[i], v[i], want, d.fixed_bytes));
+    }
+    std::uint8_t got[64] = {};
+    REQUIRE(pack(m, got, sizeof got) == d.fixed_bytes);
+    REQUIRE(std::memcmp(got, want, d.fixed_bytes) == 0);
+  }
+  // Outside the catalogue's range: refused, as encode_signal refuses it.
+  ControllerStatusMsg bad;
+  bad.mode = static_cast<VehicleMode>(4);
+  std::uint8_t buf[64];
+  REQUIRE(pack(bad, buf, sizeof buf) == 0);
+  bad = ControllerStatusMsg{};
+  bad.stamp = (std::uint64_t{1} << 53) + 1;
+  REQUIRE(pack(bad, buf, sizeof buf) == 0);
+}
+
+TEST_CASE("the vehicle-sized reassembler: a large session per neighbour, small ones for the rest") {
+  static VehicleReassembler rx;  // static: a few kilobytes, off the test's stack
+  rx.reset();
+  Encoder enc(FrameMode::kFd);
+  std::vector<CanFrame> frames;
+  CanFrame f[16];
+  // Every neighbour's trajectory (multi-frame) interleaved frame by frame with the six fixed
+  // ids: all complete.
+  std::vector<std::vector<CanFrame>> traj;
+  for (std::uint8_t j = 0; j < VehicleReassembler::kLargeSessions; ++j) {
+    const std::size_t n = enc.encode(make_trajectory(j, 11, 1000, 1.0), f, 16);
+    REQUIRE(n > 1);
+    traj.emplace_back(f, f + n);
+  }
+  std::vector<CanFrame> fixed;
+  TimeSync ts;
+  ts.time = 5;
+  REQUIRE(enc.encode(ts, f, 16) == 1);
+  fixed.push_back(f[0]);
+  NavSolution nav;
+  nav.stamp = 5;
+  REQUIRE(enc.encode(1, nav, f, 16) == 2);
+  fixed.push_back(f[0]);
+  fixed.push_back(f[1]);
+  ModeCommand mc;
+  REQUIRE(enc.encode(1, mc, f, 16) == 1);
+  fixed.push_back(f[0]);
+  ParameterCommand pc;
+  pc.value = 1.0;
+  REQUIRE(enc.encode(1, pc, f, 16) == 1);
+  fixed.push_back(f[0]);
+  LeaderReference lr;
+  lr.helix = HelixParams{R(30), R(0.0157), R(-0.06), R(0), R(0), R(-6)};
+  REQUIRE(enc.encode(lr, f, 16) == 1);
+  fixed.push_back(f[0]);
+  REQUIRE(fixed.size() == kVehicleFixedIds);
+  std::size_t complete = 0;
+  DropReason why = DropReason::kMalformed;
+  for (std::size_t k = 0; k < 16; ++k) {
+    for (const auto& t : traj) {
+      if (k < t.size() && rx.accept(t[k], 10, &why) == VehicleReassembler::Result::kComplete) {
+        ++complete;
+        rx.commit();
+      }
+    }
+    if (k < fixed.size() &&
+        rx.accept(fixed[k], 10, &why) == VehicleReassembler::Result::kComplete) {
+      ++complete;
+      rx.commit();
+    }
+  }
+  REQUIRE(complete == traj.size() + fixed.size());
+  // One trajectory id more than there are large sessions: no session (counted by the decoder).
+  const std::size_t n =
+      enc.encode(make_trajectory(static_cast<std::uint8_t>(traj.size()), 11, 1000, 1.0), f, 16);
+  REQUIRE(rx.accept(f[0], 20, &why) == VehicleReassembler::Result::kDropped);
+  REQUIRE(why == DropReason::kNoSession);
+  REQUIRE(n > 1);
+  // After the transfer-id timeout the idle sessions are reused.
+  REQUIRE(rx.accept(f[0], 20 + VehicleReassembler::kTimeoutUs + 1, &why) ==
+          VehicleReassembler::Result::kInProgress);
+}
