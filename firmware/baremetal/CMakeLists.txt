@@ -3,10 +3,15 @@
 #                           paper scenario's frames for AUV 1 and checking its commands
 #   auv_baremetal_caps.elf  the same with every solver tolerance zero: each solve at its caps
 # Each gets .bin and .hex next to it (for a flasher), a map file, and stack-usage files.
+# Stack reservation: the measured high-water mark (painted, in qemu; the static worst case from
+# reset agrees within 100 B) plus the margin the RAM budget counts (25 %, at least 4 KiB),
+# rounded up to 1 KiB; step_report.py fails if the reservation falls below that.
 if(AUV_REAL_FLOAT)
   set(AUV_REPLAY_SCALAR float)
+  set(AUV_STACK_BYTES 12288)
 else()
   set(AUV_REPLAY_SCALAR double)
+  set(AUV_STACK_BYTES 16384)
 endif()
 # The recording (sim_host/tools/record_replay) as a byte array, generated at build time.
 set(AUV_REPLAY_BIN ${PROJECT_SOURCE_DIR}/tests/target/replay/paper_replay_${AUV_REPLAY_SCALAR}.bin)
@@ -21,7 +26,8 @@ function(auv_baremetal_image name)
   add_executable(${name}.elf startup.cpp main.cpp replay_config.cpp ${AUV_REPLAY_DATA})
   target_link_libraries(${name}.elf PRIVATE auv_core auv_hal auv_firmware_flags)
   target_link_options(${name}.elf PRIVATE
-    -T${CMAKE_CURRENT_SOURCE_DIR}/mps2_an500.ld -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/${name}.map)
+    -T${CMAKE_CURRENT_SOURCE_DIR}/mps2_an500.ld -Wl,--defsym=_stack_size=${AUV_STACK_BYTES}
+    -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/${name}.map)
   set_target_properties(${name}.elf PROPERTIES LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mps2_an500.ld)
   # The proof that the image never allocates: the link must not contain malloc/free/new/guards.
   add_custom_command(TARGET ${name}.elf POST_BUILD
@@ -66,11 +72,15 @@ else()
   set(AUV_WORST_BUDGET 2600000)
   set(AUV_BUDGET_ARGS --ram-budget 98304)
 endif()
-# RAM budget: reported, not yet enforced, until VehicleApp holds one controller and only the
-# configured scheme's workspace (docs/targets.md); pass --enforce-ram to enforce it.
-set(AUV_RAM_ENFORCE "" CACHE STRING "Set to --enforce-ram to fail the target tests on the RAM budget")
-# Instruction budgets and "no double arithmetic in a float step": reported, not yet enforced,
-# until the solver meets them (docs/targets.md); pass --enforce-steps to enforce them.
+# Enforced by default: the RAM budget (met by both builds, docs/targets.md).
+set(AUV_RAM_ENFORCE "--enforce-ram" CACHE STRING
+  "--enforce-ram: fail the target tests above the RAM budget (empty: report only)")
+# No double arithmetic in a float step (software helpers or DP VFP instructions): not met yet
+# (the wire codec's range checks and float64 fields), reported; --enforce-float-clean enforces.
+set(AUV_FLOAT_CLEAN_ENFORCE "" CACHE STRING
+  "--enforce-float-clean: fail a float build with double arithmetic in a step (empty: report only)")
+# The instruction budgets are not met yet (docs/targets.md): reported, not enforced; pass
+# --enforce-steps to enforce them.
 set(AUV_STEP_ENFORCE "" CACHE STRING "Set to --enforce-steps to fail the target tests on the instruction budgets")
 
 find_program(AUV_QEMU_ARM qemu-system-arm)
@@ -81,10 +91,10 @@ if(AUV_QEMU_ARM AND AUV_PYTHON3 AND AUV_HOST_CC AND AUV_ARM_OBJDUMP)
   foreach(variant auv_baremetal auv_baremetal_caps)
     if(variant STREQUAL auv_baremetal)
       set(test_name baremetal_replay_qemu_mps2_an500)
-      set(extra ${AUV_BUDGET_ARGS} ${AUV_RAM_ENFORCE} ${AUV_STEP_ENFORCE})
+      set(extra ${AUV_BUDGET_ARGS} ${AUV_RAM_ENFORCE} ${AUV_FLOAT_CLEAN_ENFORCE} ${AUV_STEP_ENFORCE})
     else()
       set(test_name baremetal_solver_caps_qemu_mps2_an500)
-      set(extra --caps ${AUV_STEP_ENFORCE})
+      set(extra --caps ${AUV_FLOAT_CLEAN_ENFORCE} ${AUV_STEP_ENFORCE})
     endif()
     add_test(NAME ${test_name}
       COMMAND ${AUV_PYTHON3} ${AUV_REPORT}
