@@ -19,6 +19,7 @@ set(AUV_TEST_LIBS_test_reference auv_core)
 set(AUV_TEST_LIBS_test_virtual_laws auv_core)
 set(AUV_TEST_LIBS_test_hal auv_hal_linux auv_canhub_server)
 set(AUV_TEST_LIBS_test_protocol auv_dbc)
+set(AUV_TEST_LIBS_test_bus_replay auv_hal)
 foreach(t astasmc cli closed_loop compare conventional_dlmpc dlmpc harder_sea heap_guard observer
           paper_config plant scenario)
   set(AUV_TEST_LIBS_test_${t} auv_sim)
@@ -26,8 +27,10 @@ endforeach()
 # Tests that run the auv_sil executable.
 set(AUV_TESTS_USING_SIL_EXE test_cli test_observer test_scenario)
 
-# One executable per unit-test file (tests/unit/test_<area>.cpp), so areas stay independent.
-file(GLOB AUV_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_*.cpp)
+# One executable per test file (tests/unit/test_<area>.cpp; tests/hal/test_bus_<backend>.cpp for
+# a HAL backend built apart from the Linux ones), so areas stay independent.
+file(GLOB AUV_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/hal/test_*.cpp)
 foreach(src ${AUV_UNIT_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
