@@ -21,12 +21,7 @@ namespace auv {
 template <class D>
 class ProjectedNewtonBoxQp {
  public:
-  static constexpr int NU = D::NU;
-  static constexpr int N = D::N;
-  using X = typename D::X;
-  using U = typename D::U;
-  using UTraj = typename D::UTraj;
-  using XTraj = typename D::XTraj;
+  AUV_OCP_DIM_NAMES(D);
   using Riccati = MaskedRiccati<D>;
   using StateBox = StateBoxLagrangian<D>;
 

@@ -43,15 +43,7 @@ template <class Problem>
 class GaussNewtonSqp {
  public:
   using D = typename Problem::Dims;
-  static constexpr int NX = D::NX;
-  static constexpr int NU = D::NU;
-  static constexpr int N = D::N;
-  using X = typename D::X;
-  using U = typename D::U;
-  using MXX = typename D::MXX;
-  using MXU = typename D::MXU;
-  using UTraj = typename D::UTraj;
-  using XTraj = typename D::XTraj;
+  AUV_OCP_DIM_NAMES(D);
   using StateBox = StateBoxLagrangian<D>;
   using Shooting = SingleShooting<Problem>;
 

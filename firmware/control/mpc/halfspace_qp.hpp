@@ -20,9 +20,7 @@ namespace auv {
 template <class D>
 class HalfspaceQp {
  public:
-  static constexpr int NU = D::NU;
-  static constexpr int N = D::N;
-  using U = typename D::U;
+  AUV_OCP_DIM_NAMES(D);
   using BoxQp = ProjectedNewtonBoxQp<D>;
 
   // Solves for w->du from w->du (the box dlo, dhi already set relative to the iterate, whose

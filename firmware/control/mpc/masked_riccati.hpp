@@ -25,14 +25,7 @@ namespace auv {
 template <class D>
 class MaskedRiccati {
  public:
-  static constexpr int NX = D::NX;
-  static constexpr int NU = D::NU;
-  static constexpr int N = D::N;
-  using X = typename D::X;
-  using U = typename D::U;
-  using MXX = typename D::MXX;
-  using MUX = typename D::MUX;
-  using MUU = typename D::MUU;
+  AUV_OCP_DIM_NAMES(D);
   // Value update on stages with held inputs: the general form in float, the collapsed one in
   // double (see value_update).
   static constexpr bool kJosephOnHeldStages = sizeof(real_t) < sizeof(double);

@@ -36,6 +36,21 @@ struct OcpDims {
   using UTraj = std::array<U, N>;      // u_0 .. u_{N-1}
 };
 
+// The dimension and type names of the dims D, declared inside a class templated on it (the
+// solver parts use them unqualified; names of a dependent base class would need qualifying).
+#define AUV_OCP_DIM_NAMES(D)       \
+  static constexpr int NX = D::NX; \
+  static constexpr int NU = D::NU; \
+  static constexpr int N = D::N;   \
+  using X = typename D::X;         \
+  using U = typename D::U;         \
+  using MXX = typename D::MXX;     \
+  using MXU = typename D::MXU;     \
+  using MUX = typename D::MUX;     \
+  using MUU = typename D::MUU;     \
+  using XTraj = typename D::XTraj; \
+  using UTraj = typename D::UTraj
+
 template <class D>
 struct OcpData {
   typename D::X x0;

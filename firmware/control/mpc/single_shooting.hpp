@@ -18,14 +18,7 @@ template <class Problem>
 class SingleShooting {
  public:
   using D = typename Problem::Dims;
-  static constexpr int NX = D::NX;
-  static constexpr int N = D::N;
-  using U = typename D::U;
-  using MXX = typename D::MXX;
-  using MXU = typename D::MXU;
-  using UTraj = typename D::UTraj;
-  using XTraj = typename D::XTraj;
-  using StateBox = StateBoxLagrangian<D>;
+  AUV_OCP_DIM_NAMES(D);
 
   // Rollout of u from x0: states, Jacobians (if A, B non-null), the NLP cost J and the merit
   // J + augmented-Lagrangian box terms at multipliers y.
@@ -42,7 +35,8 @@ class SingleShooting {
       const U du = u[k] - d.u_ref[k];
       c += du.dot(d.r.cwiseProduct(du));
       c += problem.state_cost(k + 1, (*x)[k + 1], nullptr, nullptr);
-      box += StateBox::stage_value(d, s, k + 1, y.hi[k], y.lo[k], (*x)[k + 1], nullptr, nullptr);
+      box += StateBoxLagrangian<D>::stage_value(d, s, k + 1, y.hi[k], y.lo[k], (*x)[k + 1], nullptr,
+                                                nullptr);
     }
     *cost = c;
     *merit = c + box;
@@ -60,7 +54,7 @@ class SingleShooting {
       if (k > 0) problem.state_cost(k, x[k], &w->qg_t[k], &w->qd_t[k]);
       w->dx[k].setZero();
     }
-    StateBox::set_face(d, w->dx, w);
+    StateBoxLagrangian<D>::set_face(d, w->dx, w);
   }
 };
 

@@ -24,10 +24,7 @@ namespace auv {
 template <class D>
 class StateBoxLagrangian {
  public:
-  static constexpr int NX = D::NX;
-  static constexpr int N = D::N;
-  using X = typename D::X;
-  using XTraj = typename D::XTraj;
+  AUV_OCP_DIM_NAMES(D);
   using Multipliers = StateMultipliers<D>;
 
   static bool settings_valid(const SolverSettings& s) {
