@@ -19,28 +19,20 @@
 #include "sim_host/compare/compare.hpp"
 #include "sim_host/compare/input_checks.hpp"
 #include "sim_host/scenario/scenario.hpp"
+#include "tests/support/scratch_files.hpp"
 
 using namespace auv::sim;
 namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kPaper = std::string(AUV_SOURCE_DIR) + "/sim_host/scenarios/paper.toml";
+const std::string kPaper = auv::test::scenario_path("paper.toml");
 
 fs::path scratch(const std::string& name) {
-  const fs::path p =
-      fs::temp_directory_path() / ("auv_test_cli_" + std::to_string(getpid()) + "_" + name);
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
+  return auv::test::scratch_dir("cli", name);
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using auv::test::slurp;
 
 // The paper scenario with one line replaced, written to `dir`/name.toml.
 std::string variant(const fs::path& dir, const std::string& from, const std::string& to) {

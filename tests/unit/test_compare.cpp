@@ -14,6 +14,7 @@
 #include "sim_host/compare/summary_reader.hpp"
 #include "sim_host/metrics/metrics.hpp"
 #include "sim_host/runner/sil_runner.hpp"
+#include "tests/support/scratch_files.hpp"
 
 using namespace auv;
 using namespace auv::sim;
@@ -21,23 +22,14 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kPaper = std::string(AUV_SOURCE_DIR) + "/sim_host/scenarios/paper.toml";
-const std::string kHarder = std::string(AUV_SOURCE_DIR) + "/sim_host/scenarios/harder_sea.toml";
+const std::string kPaper = auv::test::scenario_path("paper.toml");
+const std::string kHarder = auv::test::scenario_path("harder_sea.toml");
 
 fs::path scratch(const std::string& name) {
-  const fs::path p =
-      fs::temp_directory_path() / ("auv_test_compare_" + std::to_string(getpid()) + "_" + name);
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
+  return auv::test::scratch_dir("compare", name);
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using auv::test::slurp;
 
 CompareOptions quiet_compare(const std::string& scenario, const fs::path& folder) {
   CompareOptions o;
