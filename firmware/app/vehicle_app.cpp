@@ -72,9 +72,9 @@ Status VehicleApp::init(const AppConfig& config) {
     n.have = {false, false};
     n.delivered_stamp = 0;
     n.delivered = false;
-    n.heard = false;
-    n.last_heard = 0;
   }
+  liveness_.reset(ns.count, config.controller.control_period + config.controller.control_period / 2,
+                  config.neighbour_timeout);
   last_.command = ForceCommand{};
   last_.plan.length = 0;
   last_.diag = StepDiagnostics{};
@@ -150,6 +150,7 @@ void VehicleApp::apply(const can::Decoded& m, time_us now) {
           break;
         case ParameterId::kNeighbourTimeout:
           config_.neighbour_timeout = us;
+          liveness_.set_drop_after(us);
           break;
         case ParameterId::kRecoveryHold:
           config_.recovery_hold = us;
@@ -177,6 +178,7 @@ void VehicleApp::apply(const can::Decoded& m, time_us now) {
         if (n.have[0] && (!n.have[1] || n.plan[1].stamp < n.plan[0].stamp)) slot = 1;
         n.plan[slot] = m.trajectory;
         n.have[slot] = true;
+        liveness_.heard(k, now);  // by receive time: the sender's stamp is not a clock of ours
         break;
       }
       break;
@@ -227,19 +229,26 @@ void VehicleApp::apply_neighbour_plans(time_us t) {
     }
     n.delivered = true;
     n.delivered_stamp = p.stamp;
-    n.heard = true;
-    n.last_heard = p.stamp;
   }
 }
 
-bool VehicleApp::neighbours_fresh(time_us t) const {
-  const NeighbourSet& ns = config_.controller.neighbours;
-  for (std::uint8_t k = 0; k < ns.count; ++k) {
-    const NeighbourPlans& n = neighbours_[k];
-    const time_us since = n.heard ? n.last_heard : start_time_;
-    if (t > since + config_.neighbour_timeout) return false;
+// A neighbour silent for neighbour_timeout leaves the cost; one heard again is back in it (its
+// plan was delivered by apply_neighbour_plans just before).
+void VehicleApp::update_neighbour_links(time_us t) {
+  const NeighbourLiveness::Changes c = liveness_.update(t);
+  for (std::uint8_t k = 0; k < liveness_.count(); ++k) {
+    if ((c.dropped >> k) & 1u) {
+      primary_.drop_neighbour(k);
+      ++counters_.neighbour_drops;
+    }
+    if ((c.rejoined >> k) & 1u) ++counters_.neighbour_rejoins;
   }
-  return true;
+  if (liveness_.leader_only()) ++counters_.leader_only_steps;
+}
+
+std::uint8_t VehicleApp::neighbours_lost() const {
+  static_assert(kMaxNeighbours <= 8, "the status field neighbours_lost has 8 bits");
+  return static_cast<std::uint8_t>(liveness_.mask(NeighbourLink::kDropped));
 }
 
 // Navigation age by receive time: a stamp cannot make a sample look younger than its receive
@@ -278,6 +287,7 @@ void VehicleApp::step(time_us t) {
     start_time_ = t;
   }
   apply_neighbour_plans(t);
+  update_neighbour_links(t);
 
   const bool nav_ok = nav_fresh(t);
   if (!nav_ok)
@@ -291,7 +301,7 @@ void VehicleApp::step(time_us t) {
     last_status_ = primary_.step(t, &primary_out);
     primary_ok = last_status_ == Status::kOk;
   }
-  const bool healthy = primary_ok && neighbours_fresh(t);
+  const bool healthy = primary_ok;
   if (!healthy)
     healthy_since_ = t + 1;
   else if (healthy_since_ > t)
@@ -396,6 +406,7 @@ void VehicleApp::publish(time_us t, bool with_plan) {
   st.frames_dropped = decoder_.drops().total();
   st.nav_rx = counters_.nav_rx;
   st.traj_rx = counters_.traj_rx;
+  st.neighbours_lost = neighbours_lost();
   st.decode = decode_perf_.timing();
   st.control = control_perf_.timing();
   st.publish = publish_perf_.timing();

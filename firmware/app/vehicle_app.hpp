@@ -14,7 +14,6 @@
 //   commanded idle          -> kIdle      zero force, status only (start-up unless autostart)
 //   commanded safe          -> kSafe      zero force until a run command
 //   no navigation sample for nav_timeout      -> kSafe      (zero force; estimates reset)
-//   a neighbour silent for neighbour_timeout  -> kFallback  (bounded backstepping (14)+(21))
 //   the scheme's step fails                   -> kFallback  for this step; if the backstepping
 //                                                 step fails too -> kSafe for this step
 //   an MPC layer fails numerically            -> kFallback  for this step only: the controller
@@ -24,6 +23,12 @@
 //   otherwise                                 -> kRun
 // Leaving kSafe or kFallback for a less degraded mode needs its condition to have held for
 // recovery_hold (hysteresis); entering a more degraded mode is immediate.
+//
+// A neighbour is not a mode: its link is judged by RECEIVE time (NeighbourLiveness). Late by
+// more than 1.5 control periods, its last broadcast stays in the cost, extrapolated by the time
+// elapsed since it was sent; silent for neighbour_timeout, it is dropped from the cost (the
+// mode stays run, the status reports it in neighbours_lost); with no neighbour left the vehicle
+// tracks the virtual leader alone. Its next broadcast brings it back, without restart.
 //
 // Inputs are checked before use: stamps may lead the receive time by at most max_stamp_lead
 // (the decoder refuses the rest), navigation counts as fresh by min(stamp, receive time +
@@ -42,6 +47,7 @@
 
 #include "firmware/app/perf_counter.hpp"
 #include "firmware/control/formation_controller.hpp"
+#include "firmware/formation/neighbour_liveness.hpp"
 #include "firmware/msg/vehicle_messages.hpp"
 #include "firmware/protocol/bus_codec.hpp"
 
@@ -81,6 +87,9 @@ struct AppCounters {
   std::uint32_t tx_timeouts = 0;
   std::uint32_t tx_errors = 0;
   std::uint32_t encode_failures = 0;
+  std::uint32_t neighbour_drops = 0;    // neighbours dropped from the cost (link timed out)
+  std::uint32_t neighbour_rejoins = 0;  // dropped neighbours heard again and back in the cost
+  std::uint32_t leader_only_steps = 0;  // steps with neighbours configured but none in the cost
 };
 
 class VehicleApp {
@@ -116,12 +125,15 @@ class VehicleApp {
   const PerfCounter& control_perf() const { return control_perf_; }
   const PerfCounter& publish_perf() const { return publish_perf_; }
   const AppConfig& config() const { return config_; }
+  const NeighbourLiveness& neighbour_links() const { return liveness_; }
+  // Bit k: neighbour slot k timed out and is out of the cost (the status field).
+  std::uint8_t neighbours_lost() const;
 
  private:
   std::uint64_t perf_now() const { return config_.perf_clock ? config_.perf_clock() : 0; }
   void apply(const can::Decoded& m, time_us now);
   void apply_neighbour_plans(time_us t);
-  bool neighbours_fresh(time_us t) const;
+  void update_neighbour_links(time_us t);
   bool nav_fresh(time_us t) const;
   bool command_ok(const Vec5& tau) const;
   void apply_leader_reference(const HelixParams& helix);
@@ -158,10 +170,9 @@ class VehicleApp {
     std::array<bool, 2> have{};
     time_us delivered_stamp = 0;
     bool delivered = false;
-    bool heard = false;
-    time_us last_heard = 0;
   };
   std::array<NeighbourPlans, kMaxNeighbours> neighbours_{};
+  NeighbourLiveness liveness_{};
 
   ControlOutput last_{};
   Status last_status_ = Status::kNotReady;

@@ -70,6 +70,14 @@ class FormationController {
   Status on_nav(const NavSolution& nav);
   // A neighbour's broadcast; ignored (kInvalidArgument) if the sender is not a neighbour.
   Status on_trajectory(const TrajectoryBroadcast& broadcast);
+  // Removes neighbour slot k's broadcast from the cost (its link timed out, see
+  // NeighbourLiveness); its next broadcast brings it back. Out-of-range k is ignored.
+  void drop_neighbour(std::uint8_t k) {
+    if (k < kMaxNeighbours) have_neighbour_plan_[k] = false;
+  }
+  bool has_neighbour_plan(std::uint8_t k) const {
+    return k < kMaxNeighbours && have_neighbour_plan_[k];
+  }
   // Force actually applied since the last call (what the thrusters delivered).
   void on_applied_force(const Vec5& tau) { applied_tau_ = tau; }
 

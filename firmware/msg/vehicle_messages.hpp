@@ -48,6 +48,9 @@ struct ControllerStatusMsg {
   std::uint32_t nav_rx = 0;
   std::uint32_t traj_rx = 0;
   StageTiming decode, control, publish;  // 4 us resolution on the bus, saturating at 262 ms
+  // Bit k: the k-th in-neighbour (ascending vehicle index, NeighbourSet order) timed out by
+  // receive time and is out of the cost; every neighbour's bit set: leader-only tracking.
+  std::uint8_t neighbours_lost = 0;
 };
 
 struct TimeSync {

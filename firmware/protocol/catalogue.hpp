@@ -152,6 +152,7 @@ inline constexpr SignalDef kControllerStatusSignals[] = {
     {"publish_min", 320, 16, SignalType::kUnsigned, kStageLsbUs, 0, 0, kStageMaxUs, "us"},
     {"publish_max", 336, 16, SignalType::kUnsigned, kStageLsbUs, 0, 0, kStageMaxUs, "us"},
     {"publish_mean", 352, 16, SignalType::kUnsigned, kStageLsbUs, 0, 0, kStageMaxUs, "us"},
+    {"neighbours_lost", 368, 8, SignalType::kUnsigned, 1, 0, 0, 255, ""},
 };
 
 inline constexpr SignalDef kTrajectorySignals[] = {
@@ -197,7 +198,7 @@ inline constexpr MessageDef kCatalogue[] = {
      count_of(kForceCommandSignals), 48, nullptr, 0, 0, 0, 0,
      "Force and moment command tau for [stamp, stamp + h)"},
     {MessageKind::kControllerStatus, "ControllerStatus", 0x140, true, kControllerStatusSignals,
-     count_of(kControllerStatusSignals), 46, nullptr, 0, 0, 0, 0,
+     count_of(kControllerStatusSignals), 47, nullptr, 0, 0, 0, 0,
      "Mode, solver and perf counters of one vehicle's controller"},
     {MessageKind::kTrajectory, "Trajectory", 0x200, true, kTrajectorySignals,
      count_of(kTrajectorySignals), 14, kTrajectorySampleSignals, count_of(kTrajectorySampleSignals),

@@ -164,7 +164,7 @@ double stage_value(std::uint32_t v) {
 }  // namespace
 
 std::size_t pack(const ControllerStatusMsg& m, std::uint8_t* buf, std::size_t cap) {
-  const double v[19] = {
+  const double v[20] = {
       static_cast<double>(m.stamp),           static_cast<double>(m.mode),
       static_cast<double>(m.scheme),          static_cast<double>(m.ctrl_status),
       static_cast<double>(m.solver_status),   static_cast<double>(m.iterations),
@@ -174,12 +174,12 @@ std::size_t pack(const ControllerStatusMsg& m, std::uint8_t* buf, std::size_t ca
       stage_value(m.decode.mean_us),          stage_value(m.control.min_us),
       stage_value(m.control.max_us),          stage_value(m.control.mean_us),
       stage_value(m.publish.min_us),          stage_value(m.publish.max_us),
-      stage_value(m.publish.mean_us)};
+      stage_value(m.publish.mean_us),         static_cast<double>(m.neighbours_lost)};
   return pack_fixed(message_def(MessageKind::kControllerStatus), v, buf, cap);
 }
 
 UnpackResult unpack(const std::uint8_t* buf, std::size_t n, ControllerStatusMsg* out) {
-  double v[19];
+  double v[20];
   const UnpackResult res =
       unpack_fixed(message_def(MessageKind::kControllerStatus), buf, n, v, true);
   if (res != UnpackResult::kOk) return res;
@@ -193,6 +193,7 @@ UnpackResult unpack(const std::uint8_t* buf, std::size_t n, ControllerStatusMsg*
   out->frames_dropped = static_cast<std::uint32_t>(v[7]);
   out->nav_rx = static_cast<std::uint32_t>(v[8]);
   out->traj_rx = static_cast<std::uint32_t>(v[9]);
+  out->neighbours_lost = static_cast<std::uint8_t>(v[19]);
   StageTiming* st[3] = {&out->decode, &out->control, &out->publish};
   for (int s = 0; s < 3; ++s) {
     st[s]->min_us = stage_field(v[10 + 3 * s]);

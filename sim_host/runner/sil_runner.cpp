@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "firmware/formation/neighbour_liveness.hpp"
 #include "sim_host/runner/fleet_loop.hpp"
 
 namespace auv::sim {
@@ -69,6 +70,8 @@ class InProcessTransport final : public Transport {
     for (std::size_t i = 0; i < controllers_.size(); ++i) {
       const ControllerConfig cfg = controller_config(s, i);
       const Status st = controllers_[i].configure(cfg);
+      links_[i].reset(cfg.neighbours.count, cfg.control_period + cfg.control_period / 2,
+                      5 * cfg.control_period);  // the CAN SIL's vehicles' neighbour_timeout
       if (st != Status::kOk) {
         const ObserverCheck oc = check(observer_settings(cfg));
         throw std::runtime_error(
@@ -83,11 +86,25 @@ class InProcessTransport final : public Transport {
 
   void control_step(time_us t, std::vector<StepOutcome>* out) override {
     const std::size_t n = controllers_.size();
-    // Last step's broadcasts first, then every vehicle computes on the same information.
+    // Last step's broadcasts first (each delivered once, received at the time it was sent,
+    // as the lockstep CAN drivers receive it), then the neighbour links judged by receive
+    // time, then every vehicle computes on the same information.
     for (std::size_t i = 0; i < n; ++i) {
       if (!outbox_valid_[i]) continue;
+      outbox_valid_[i] = false;
       for (std::size_t j = 0; j < n; ++j) {
-        if (s_.adjacency[j][i] > 0) controllers_[j].on_trajectory(outbox_[i]);
+        if (!(s_.adjacency[j][i] > 0)) continue;
+        controllers_[j].on_trajectory(outbox_[i]);
+        const NeighbourSet& ns = controllers_[j].config().neighbours;
+        for (std::uint8_t k = 0; k < ns.count; ++k) {
+          if (ns.index[k] == i) links_[j].heard(k, sent_at_);
+        }
+      }
+    }
+    for (std::size_t j = 0; j < n; ++j) {
+      const NeighbourLiveness::Changes c = links_[j].update(t);
+      for (std::uint8_t k = 0; k < links_[j].count(); ++k) {
+        if ((c.dropped >> k) & 1u) controllers_[j].drop_neighbour(k);
       }
     }
     for (std::size_t i = 0; i < n; ++i) {
@@ -106,6 +123,7 @@ class InProcessTransport final : public Transport {
       (*out)[i].tau_cmd = c.command.tau.cast<double>();
       (*out)[i].diag = c.diag;
     }
+    sent_at_ = t;
   }
 
   void applied(std::size_t i, const Vec5d& tau_applied) override {
@@ -116,6 +134,8 @@ class InProcessTransport final : public Transport {
   const Scenario& s_;
   const RunOptions& options_;
   std::vector<FormationController> controllers_;
+  time_us sent_at_ = 0;  // the control instant of the broadcasts in outbox_
+  std::vector<NeighbourLiveness> links_ = std::vector<NeighbourLiveness>(controllers_.size());
   std::vector<TrajectoryBroadcast> outbox_;
   std::vector<bool> outbox_valid_;
 };

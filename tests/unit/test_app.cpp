@@ -215,8 +215,8 @@ TEST_CASE("app: a navigation sample stamped in the future is refused, not latche
   b.nav(b.t + 10000000);  // 10 s ahead of the receive time
   REQUIRE(b.app.decoder().drops()[can::DropReason::kFuture] == 1);
   const std::uint32_t before = b.app.counters().nav_rx;
-  // (No neighbour plans reach this bench: after neighbour_timeout the mode is fallback, which
-  // still drives the vehicle; only safe means the navigation was judged stale.)
+  // (No neighbour plans reach this bench: the vehicle tracks the leader alone; only safe
+  // means the navigation was judged stale.)
   for (int k = 0; k < 3; ++k) REQUIRE(b.period().mode != VehicleMode::kSafe);
   REQUIRE(b.app.counters().nav_rx == before + 15);
   // A stamp at the lead allowed (one control period) is taken; it keeps the navigation fresh

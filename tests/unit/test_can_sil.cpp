@@ -1,5 +1,5 @@
 // SIL over CAN: candump logs, lockstep equivalence of the CAN SIL with the in-process
-// run_sil(), mode transitions on missing navigation and on neighbour silence, log replay.
+// run_sil(), mode transitions on missing navigation, neighbour links on silence, log replay.
 #include <catch2/catch.hpp>
 #include <cstdio>
 #include <string>
@@ -155,7 +155,9 @@ TEST_CASE("mode: navigation missing for longer than nav_timeout -> safe (zero fo
   }
 }
 
-TEST_CASE("mode: a silent neighbour -> fallback after neighbour_timeout, then run") {
+TEST_CASE(
+    "a silent neighbour: extrapolated while late, dropped from the cost after "
+    "neighbour_timeout (mode stays run, status reports it), back in when it resumes") {
   Scenario s = paper(10.0);
   // Find a vehicle that listens to vehicle 1 (index 0).
   std::size_t listener = s.vehicles.size();
@@ -176,19 +178,26 @@ TEST_CASE("mode: a silent neighbour -> fallback after neighbour_timeout, then ru
   const CanSilResult r = run_can_sil_inprocess(s, CanSilOptions{}, hooks);
   for (std::size_t k = 0; k < r.log.t.size(); ++k) {
     const double t = r.log.t[k];
-    const VehicleMode m = r.status[k][listener].mode;
     INFO("t = " << t);
-    // Last plan stamped 4.9 s: silent once t > 4.9 + 0.5. The plan of 8.0 s is applied at
-    // 8.1 s; run again after the 0.5 s hold, at 8.6 s.
-    if (t < 5.45 || t > 8.55) {
-      REQUIRE(m == VehicleMode::kRun);
-    } else {
-      REQUIRE(m == VehicleMode::kFallback);
-      // The fallback law is the bounded backstepping law: the vehicle keeps being driven.
-      REQUIRE_FALSE(r.log.steps[k][listener].tau_cmd.isZero(0.0));
-    }
+    const ControllerStatusMsg& st = r.status[k][listener];
+    // A neighbour is not a mode: the listener runs its scheme throughout.
+    REQUIRE(st.mode == VehicleMode::kRun);
+    REQUIRE_FALSE(r.log.steps[k][listener].tau_cmd.isZero(0.0));
+    // Last plan received at 4.9 s (the lockstep receive clock): dropped once the receive age
+    // exceeds neighbour_timeout = 0.5 s, i.e. from 5.5 s; the plan sent at 8.0 s is received
+    // then and brings vehicle 1 back at the step of 8.1 s.
+    const bool lost = t > 5.4 + 1e-9 && t < 8.05;
+    REQUIRE(st.neighbours_lost == (lost ? 1u : 0u));
   }
-  REQUIRE(apps[listener].counters().fallback_steps == 31);  // 5.5 .. 8.5 s
+  const AppCounters& c = apps[listener].counters();
+  REQUIRE(c.neighbour_drops == 1);
+  REQUIRE(c.neighbour_rejoins == 1);
+  REQUIRE(c.fallback_steps == 0);
+  // The others never lost anyone.
+  for (std::size_t i = 0; i < apps.size(); ++i) {
+    if (s.adjacency[i][0] > 0) continue;
+    REQUIRE(apps[i].counters().neighbour_drops == 0);
+  }
 }
 
 TEST_CASE("a recorded candump log replays into a firmware app and reproduces its commands") {
