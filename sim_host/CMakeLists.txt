@@ -6,6 +6,7 @@ find_package(CLI11 REQUIRED)
 file(GLOB_RECURSE AUV_SIM_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/plant/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/scenario/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/faults/fault_plan.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/runner/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/metrics/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/output/*.cpp

@@ -68,13 +68,13 @@ NavSolution Fleet::navigation(std::size_t i, time_us t) {
 }
 
 VehicleSample Fleet::sample(std::size_t i, double t, const ReferenceSample& r, const Vec5d& tau_cmd,
-                            const StepDiagnostics& diag) const {
+                            const Vec5d& tau_delivered, const StepDiagnostics& diag) const {
   VehicleSample v;
   const PlantState& x = plants_[i].state();
   v.eta = x.eta;
   v.nu = x.nu;
   v.tau_cmd = tau_cmd;
-  v.tau_applied = plants_[i].saturate(tau_cmd);
+  v.tau_applied = plants_[i].saturate(tau_delivered);
   v.eta_ref = r.eta.cast<double>() + s_.vehicles[i].offset;
   v.eta_error = x.eta - v.eta_ref;
   v.eta_error[kTheta] = std::remainder(v.eta_error[kTheta], 2.0 * M_PI);

@@ -32,9 +32,10 @@ class Fleet {
   // vehicle's noise stream, so call it once per sample), heading wrapped to (-pi, pi].
   NavSolution navigation(std::size_t i, time_us t);
 
-  // The record of vehicle i at control time t (s) for the command it produced.
+  // The record of vehicle i at control time t (s) for the command it produced and the force
+  // its thrusters were asked to deliver (the command itself unless a fault intervenes).
   VehicleSample sample(std::size_t i, double t, const ReferenceSample& r, const Vec5d& tau_cmd,
-                       const StepDiagnostics& diag) const;
+                       const Vec5d& tau_delivered, const StepDiagnostics& diag) const;
 
   // Advances every plant by dt with its held command.
   void step(double t, double dt, const std::vector<Vec5d>& tau_hold);

@@ -45,8 +45,11 @@ class Progress {
 
 }  // namespace
 
-RunLog run_fleet(const Scenario& s, Transport& transport, const LoopOptions& options) {
+RunLog run_fleet(const Scenario& s, Transport& transport, const LoopOptions& options,
+                 FaultCounts* counts) {
   Fleet fleet(s);
+  FaultPlan faults(s.faults, s.seed, s.vehicles.size(), s.nav_period, s.control_period);
+  transport.set_faults(&faults);
   const std::size_t n = fleet.size();
   const std::uint64_t nav_every = ticks(s.nav_period, s.plant_step);
   const std::uint64_t ctrl_every = ticks(s.control_period, s.plant_step);
@@ -76,8 +79,10 @@ RunLog run_fleet(const Scenario& s, Transport& transport, const LoopOptions& opt
 
     if (k % nav_every == 0) {
       for (std::size_t i = 0; i < n; ++i) {
-        const NavSolution nav = fleet.navigation(i, t_us);
+        const NavSolution sensed = fleet.navigation(i, t_us);
         if (options.drop_nav && options.drop_nav(i, t)) continue;
+        NavSolution nav;
+        if (!faults.navigation(i, t, sensed, &nav)) continue;
         transport.deliver_nav(i, nav);
       }
       if (!control) transport.nav_done(t_us);
@@ -89,8 +94,8 @@ RunLog run_fleet(const Scenario& s, Transport& transport, const LoopOptions& opt
       std::vector<VehicleSample> row(n);
       const ReferenceSample r = helix_reference(ref, static_cast<real_t>(t));
       for (std::size_t i = 0; i < n; ++i) {
-        tau_hold[i] = outcome[i].tau_cmd;
-        row[i] = fleet.sample(i, t, r, tau_hold[i], outcome[i].diag);
+        tau_hold[i] = faults.thrust(i, t, outcome[i].tau_cmd);
+        row[i] = fleet.sample(i, t, r, outcome[i].tau_cmd, tau_hold[i], outcome[i].diag);
         transport.applied(i, row[i].tau_applied);
       }
       log.t.push_back(t);
@@ -102,6 +107,8 @@ RunLog run_fleet(const Scenario& s, Transport& transport, const LoopOptions& opt
     fleet.step(t, s.plant_step, tau_hold);
   }
   transport.finish(last_t);
+  transport.set_faults(nullptr);
+  if (counts != nullptr) *counts = faults.counts();
   return log;
 }
 

@@ -8,10 +8,12 @@
 //
 // Order of events at plant tick k (time t):
 //   transport.tick(k, t)
-//   every nav period:  transport.deliver_nav(i, sample) for each vehicle (unless dropped),
+//   every nav period:  transport.deliver_nav(i, sample) for each vehicle (unless dropped or
+//                      withheld by a fault; a fault may alter the sample),
 //                      then transport.nav_done(t) if t is not a control instant
-//   every control period: transport.control_step(t, commands); record; transport.applied(i, ..)
-//   plant step with the held commands
+//   every control period: transport.control_step(t, commands); the thruster faults turn each
+//                      command into the force delivered; record; transport.applied(i, ..)
+//   plant step with the held (delivered) forces
 // and transport.start() before the first tick, transport.finish() after the last.
 #pragma once
 
@@ -23,6 +25,7 @@
 
 #include "firmware/control/formation_controller.hpp"
 #include "firmware/msg/vehicle_messages.hpp"
+#include "sim_host/faults/fault_plan.hpp"
 #include "sim_host/runner/run_log.hpp"
 #include "sim_host/scenario/scenario.hpp"
 
@@ -37,6 +40,10 @@ struct StepOutcome {
 class Transport {
  public:
   virtual ~Transport() = default;
+  // The scenario's faults, set by run_fleet before start(): a transport asks it what becomes of
+  // each vehicle's trajectory broadcast (FaultPlan::broadcast), so every transport loses, delays
+  // and duplicates the same broadcasts. Navigation, command and thruster faults are the loop's.
+  void set_faults(FaultPlan* faults) { faults_ = faults; }
   // Before the first tick: the start-up exchange (e.g. the leader's reference over CAN).
   virtual void start(const HelixParams& reference) = 0;
   // At the start of every plant tick, before the navigation samples.
@@ -50,6 +57,9 @@ class Transport {
   virtual void applied(std::size_t /*vehicle*/, const Vec5d& /*tau_applied*/) {}
   // After the last tick (t: its time).
   virtual void finish(time_us /*t*/) {}
+
+ protected:
+  FaultPlan* faults_ = nullptr;  // never null during run_fleet
 };
 
 struct LoopOptions {
@@ -62,7 +72,9 @@ struct LoopOptions {
   std::function<bool(std::size_t vehicle, double t)> drop_nav;
 };
 
-// Runs the scenario's fleet over the transport.
-RunLog run_fleet(const Scenario& s, Transport& transport, const LoopOptions& options = {});
+// Runs the scenario's fleet over the transport, with the scenario's faults (s.faults). If
+// counts is not null it receives what the faults did.
+RunLog run_fleet(const Scenario& s, Transport& transport, const LoopOptions& options = {},
+                 FaultCounts* counts = nullptr);
 
 }  // namespace auv::sim

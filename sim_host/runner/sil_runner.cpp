@@ -62,11 +62,7 @@ namespace {
 class InProcessTransport final : public Transport {
  public:
   InProcessTransport(const Scenario& s, const RunOptions& options)
-      : s_(s),
-        options_(options),
-        controllers_(s.vehicles.size()),
-        outbox_(s.vehicles.size()),
-        outbox_valid_(s.vehicles.size(), false) {
+      : s_(s), options_(options), controllers_(s.vehicles.size()) {
     for (std::size_t i = 0; i < controllers_.size(); ++i) {
       const ControllerConfig cfg = controller_config(s, i);
       const Status st = controllers_[i].configure(cfg);
@@ -86,21 +82,28 @@ class InProcessTransport final : public Transport {
 
   void control_step(time_us t, std::vector<StepOutcome>* out) override {
     const std::size_t n = controllers_.size();
-    // Last step's broadcasts first (each delivered once, received at the time it was sent,
-    // as the lockstep CAN drivers receive it), then the neighbour links judged by receive
-    // time, then every vehicle computes on the same information.
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!outbox_valid_[i]) continue;
-      outbox_valid_[i] = false;
+    // The broadcasts due now first (normally last step's; each delivered once, received at
+    // the previous control instant, as the lockstep CAN drivers receive it), then the
+    // neighbour links judged by receive time, then every vehicle computes on the same
+    // information.
+    const double t_s = static_cast<double>(t) * 1e-6;
+    std::size_t kept = 0;
+    for (std::size_t p = 0; p < pending_.size(); ++p) {
+      const Pending& b = pending_[p];
+      if (b.due > step_) {
+        pending_[kept++] = b;
+        continue;
+      }
       for (std::size_t j = 0; j < n; ++j) {
-        if (!(s_.adjacency[j][i] > 0)) continue;
-        controllers_[j].on_trajectory(outbox_[i]);
+        if (!(s_.adjacency[j][b.sender] > 0) || faults_->bus_off(j, t_s)) continue;
+        controllers_[j].on_trajectory(b.plan);
         const NeighbourSet& ns = controllers_[j].config().neighbours;
         for (std::uint8_t k = 0; k < ns.count; ++k) {
-          if (ns.index[k] == i) links_[j].heard(k, sent_at_);
+          if (ns.index[k] == b.sender) links_[j].heard(k, prev_t_);
         }
       }
     }
+    pending_.resize(kept);
     for (std::size_t j = 0; j < n; ++j) {
       const NeighbourLiveness::Changes c = links_[j].update(t);
       for (std::uint8_t k = 0; k < links_[j].count(); ++k) {
@@ -117,13 +120,16 @@ class InProcessTransport final : public Transport {
         c.command.tau = Vec5::Zero();  // no command: thrusters idle
         c.diag.status = st;
       } else {
-        outbox_[i] = c.plan;
-        outbox_valid_[i] = true;
+        const FaultPlan::BroadcastFate fate = faults_->broadcast(i, t_s);
+        for (int copy = 0; copy < fate.copies; ++copy) {
+          pending_.push_back(Pending{step_ + 1 + fate.delay, i, c.plan});
+        }
       }
       (*out)[i].tau_cmd = c.command.tau.cast<double>();
       (*out)[i].diag = c.diag;
     }
-    sent_at_ = t;
+    prev_t_ = t;
+    ++step_;
   }
 
   void applied(std::size_t i, const Vec5d& tau_applied) override {
@@ -134,10 +140,16 @@ class InProcessTransport final : public Transport {
   const Scenario& s_;
   const RunOptions& options_;
   std::vector<FormationController> controllers_;
-  time_us sent_at_ = 0;  // the control instant of the broadcasts in outbox_
+  // Broadcasts on their way: delivered at control step `due` (normally the next one).
+  struct Pending {
+    std::uint64_t due;
+    std::size_t sender;
+    TrajectoryBroadcast plan;
+  };
+  std::vector<Pending> pending_;
+  std::uint64_t step_ = 0;
+  time_us prev_t_ = 0;  // the previous control instant (the receive clock of its broadcasts)
   std::vector<NeighbourLiveness> links_ = std::vector<NeighbourLiveness>(controllers_.size());
-  std::vector<TrajectoryBroadcast> outbox_;
-  std::vector<bool> outbox_valid_;
 };
 
 }  // namespace

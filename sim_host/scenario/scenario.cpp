@@ -11,6 +11,7 @@
 #include "firmware/control/scheme.hpp"
 #include "firmware/core/config.hpp"
 #include "firmware/observer/observer_kind.hpp"
+#include "sim_host/scenario/faults_table.hpp"
 
 namespace auv::sim {
 namespace {
@@ -305,7 +306,9 @@ void validate_scenario(const Scenario& s) {
     std::size_t degree = 0;
     for (std::size_t j = 0; j < n; ++j) {
       const double a = s.adjacency[i][j];
-      if (!(a >= 0)) fail(row, "weights must be >= 0, got " + Reader::fmt(a));
+      if (!std::isfinite(a) || !(a >= 0)) {
+        fail(row, "expected finite weights >= 0, got " + Reader::fmt(a));
+      }
       if (i == j && a != 0) fail(row, "a vehicle cannot be its own neighbour (diagonal must be 0)");
       if (a > 0) ++degree;
     }
@@ -532,6 +535,7 @@ Scenario load_scenario(const std::string& path) {
       s.vehicles.push_back(spec);
     }
   }
+  if (r.has("faults")) s.faults = read_faults(path, r.node("faults"), s.vehicles.size());
   r.finish();
   validate_scenario(s);
   return s;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "firmware/control/controller_config.hpp"
+#include "sim_host/faults/fault_spec.hpp"
 #include "sim_host/plant/current.hpp"
 #include "sim_host/plant/disturbance.hpp"
 
@@ -76,6 +77,9 @@ struct Scenario {
 
   std::vector<VehicleSpec> vehicles;
   std::vector<std::vector<double>> adjacency;  // a_ij: i receives from j
+
+  // Injected faults ([[faults]], docs/scenario.md); empty: a fault-free run.
+  std::vector<FaultSpec> faults;
 };
 
 // Loads and validates a scenario file. Throws ScenarioError naming the field on any problem.
