@@ -49,6 +49,7 @@ if(AUV_BUILD_HOST)
 endif()
 
 add_subdirectory(can_sil)
+add_subdirectory(faults)
 
 # Host tools: the DBC generator (from the firmware's message catalogue) and the userspace CAN hub.
 add_subdirectory(tools)

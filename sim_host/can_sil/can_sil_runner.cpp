@@ -18,10 +18,17 @@ std::uint64_t mono_us() {
   return hal::MonotonicClock{}.now_us();
 }
 
+bool is_kind(const can::CanFrame& f, can::MessageKind want) {
+  can::MessageKind k{};
+  std::uint8_t v = 0;
+  return can::classify_id(f.id, &k, &v) && k == want;
+}
+
 // Firmware that runs elsewhere (other processes, another computer): nothing to run here; the
 // simulator waits for its frames on the wall clock.
 struct ExternalFirmware {
   static constexpr bool kInProcess = false;
+  void set_faults(const FaultPlan*) {}  // (between processes the bus is not ours to filter)
   void set_time(time_us) {}
   void run(time_us) {}
 };
@@ -45,19 +52,28 @@ class InProcessFirmware {
         throw std::runtime_error("vehicle " + std::to_string(i + 1) +
                                  ": firmware rejected its configuration: " + to_string(st));
       }
-      ports_.push_back(VehiclePort{&bus_->port(i), &hooks, i, &now_});
+      ports_.push_back(VehiclePort{&bus_->port(i), &hooks, i, &now_, &faults_});
       drivers_.emplace_back((*apps_)[i], ports_.back());
     }
   }
 
   Bus::Port& simulator_port() { return bus_->port(ports_.size()); }
+  void set_faults(const FaultPlan* f) { faults_ = f; }
   void set_time(time_us t) { bus_->set_time(t); }
   void run(time_us t) {
     bus_->set_time(t);
     now_ = t;
     for (std::size_t i = 0; i < ports_.size(); ++i) {
       can::CanFrame f;
-      while (ports_[i].receive(&f, 0) == hal::RecvResult::kFrame) drivers_[i].on_frame(f, 0);
+      while (ports_[i].receive(&f, 0) == hal::RecvResult::kFrame) {
+        // A silent interface receives nothing but the lockstep trigger (the simulator's own
+        // navigation frames are withheld by the fleet loop).
+        if (faults_ != nullptr && faults_->bus_off(i, static_cast<double>(t) * 1e-6) &&
+            is_kind(f, can::MessageKind::kTrajectory)) {
+          continue;
+        }
+        drivers_[i].on_frame(f, 0);
+      }
     }
   }
   const std::vector<VehicleApp>& apps() const { return *apps_; }
@@ -69,9 +85,24 @@ class InProcessFirmware {
     const InProcessHooks* hooks;
     std::size_t vehicle;
     const time_us* now;
+    const FaultPlan* const* faults;
     hal::SendResult send(const can::CanFrame& f, std::uint64_t deadline_us) {
-      if (hooks->drop_frame && hooks->drop_frame(vehicle, f, static_cast<double>(*now) * 1e-6)) {
+      const double t = static_cast<double>(*now) * 1e-6;
+      if (hooks->drop_frame && hooks->drop_frame(vehicle, f, t)) {
         return hal::SendResult::kSent;  // lost on the wire
+      }
+      // The scenario's faults: broadcasts lost or duplicated (every frame of a transfer alike),
+      // a silent interface sends nothing but its force command (which the fleet loop discards:
+      // the lockstep simulator needs it to move on).
+      if (*faults != nullptr) {
+        if ((*faults)->bus_off(vehicle, t) && !is_kind(f, can::MessageKind::kForceCommand)) {
+          return hal::SendResult::kSent;
+        }
+        if (is_kind(f, can::MessageKind::kTrajectory)) {
+          const FaultPlan::BroadcastFate fate = (*faults)->peek_broadcast(vehicle, t);
+          if (fate.copies == 0) return hal::SendResult::kSent;
+          if (fate.copies > 1) (void)port->send(f, deadline_us);
+        }
       }
       return port->send(f, deadline_us);
     }
@@ -89,6 +120,7 @@ class InProcessFirmware {
   std::vector<VehiclePort> ports_;
   std::vector<LockstepDriver<VehiclePort>> drivers_;
   time_us now_ = 0;
+  const FaultPlan* faults_ = nullptr;
 };
 
 // The fleet loop's transport over a CAN bus: navigation and TimeSync frames out, force
@@ -153,7 +185,10 @@ class CanTransport final : public Transport {
     step_of_stamp_[t] = res_.status.size();
     res_.status.emplace_back(n_);
     send_time_sync(t, kTimeSyncStep);
+    fw_.set_faults(faults_);
     fw_.run(t);
+    // The broadcasts of this step the faults took (counted once per vehicle and step).
+    for (std::size_t i = 0; i < n_; ++i) (void)faults_->broadcast(i, static_cast<double>(t) * 1e-6);
     std::fill(got_force_.begin(), got_force_.end(), false);
     const std::uint64_t give_up = mono_us() + static_cast<std::uint64_t>(opt_.step_timeout_s * 1e6);
     for (;;) {
@@ -282,7 +317,7 @@ CanSilResult run_over_can(const Scenario& s, Bus& bus, Firmware& fw, const CanSi
   loop.progress = opt.progress;
   loop.label = "CAN SIL";
   loop.drop_nav = opt.drop_nav;
-  res.log = run_fleet(s, transport, loop);
+  res.log = run_fleet(s, transport, loop, &res.faults);
   return res;
 }
 

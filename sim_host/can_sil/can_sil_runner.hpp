@@ -21,6 +21,7 @@
 #include "hal/linux/hub_bus.hpp"
 #include "hal/linux/socketcan_bus.hpp"
 #include "sim_host/can_sil/candump_log.hpp"
+#include "sim_host/faults/fault_plan.hpp"
 #include "sim_host/runner/sil_runner.hpp"
 #include "sim_host/scenario/scenario.hpp"
 
@@ -47,6 +48,7 @@ struct CanSilResult {
   std::vector<std::vector<ControllerStatusMsg>> status;
   std::uint64_t frames_sent = 0, frames_received = 0;
   can::DropCounters sim_drops;  // what the simulator's own decoder dropped
+  FaultCounts faults;           // what the scenario's [[faults]] did
 };
 
 // AppConfig of vehicle i from the scenario (the same ControllerConfig as run_sil).

@@ -157,11 +157,10 @@ bool FaultPlan::navigation(std::size_t i, double t, const NavSolution& sample, N
   return true;
 }
 
-FaultPlan::BroadcastFate FaultPlan::broadcast(std::size_t i, double t) {
+FaultPlan::BroadcastFate FaultPlan::peek_broadcast(std::size_t i, double t) const {
   BroadcastFate fate;
   if (bus_off(i, t)) {
     fate.copies = 0;
-    ++counts_.broadcasts_lost;
     return fate;
   }
   const std::uint64_t k = step_index(t, control_period_);
@@ -187,6 +186,11 @@ FaultPlan::BroadcastFate FaultPlan::broadcast(std::size_t i, double t) {
         break;
     }
   }
+  return fate;
+}
+
+FaultPlan::BroadcastFate FaultPlan::broadcast(std::size_t i, double t) {
+  const BroadcastFate fate = peek_broadcast(i, t);
   if (fate.copies == 0) {
     ++counts_.broadcasts_lost;
   } else {

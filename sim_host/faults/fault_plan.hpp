@@ -47,6 +47,8 @@ class FaultPlan {
     std::uint32_t delay = 0;
   };
   BroadcastFate broadcast(std::size_t i, double t);
+  // The same decision, not counted (for a transport that asks once per frame).
+  BroadcastFate peek_broadcast(std::size_t i, double t) const;
 
   // The vehicle's interface is silent at t (no navigation in, no broadcast or command out).
   bool bus_off(std::size_t i, double t) const;
