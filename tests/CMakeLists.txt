@@ -19,6 +19,7 @@ set(AUV_TEST_LIBS_test_reference auv_core)
 set(AUV_TEST_LIBS_test_virtual_laws auv_core)
 set(AUV_TEST_LIBS_test_hal auv_hal_linux auv_canhub_server)
 set(AUV_TEST_LIBS_test_protocol auv_dbc)
+set(AUV_TEST_LIBS_test_faults auv_fault_campaign)
 foreach(t astasmc cli closed_loop compare conventional_dlmpc dlmpc harder_sea heap_guard observer
           paper_config plant scenario)
   set(AUV_TEST_LIBS_test_${t} auv_sim)

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "firmware/app/lockstep_driver.hpp"
+#include "firmware/core/math.hpp"
 #include "firmware/protocol/bus_codec.hpp"
 #include "hal/bus_contract.hpp"
 #include "hal/linux/linux_clock.hpp"
@@ -175,7 +176,12 @@ class CanTransport final : public Transport {
   void deliver_nav(std::size_t i, const NavSolution& nav) override {
     const std::size_t c =
         enc_.encode(static_cast<std::uint8_t>(i), nav, frames_.data(), frames_.size());
-    if (c == 0) throw std::runtime_error("navigation sample outside the catalogue range");
+    if (c == 0) {
+      // A non-finite sample (an injected fault) cannot be encoded, as a navigation computer's
+      // encoder must refuse it: nothing goes on the bus and the vehicle sees a dropout.
+      if (!all_finite(nav.eta) || !all_finite(nav.nu)) return;
+      throw std::runtime_error("navigation sample outside the catalogue range");
+    }
     send_all(c);
   }
 
