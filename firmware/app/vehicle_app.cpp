@@ -61,6 +61,8 @@ Status VehicleApp::init(const AppConfig& config) {
   have_nav_ = false;
   last_nav_ = 0;
   last_nav_rx_ = 0;
+  last_nav_sample_ = NavSolution{};
+  have_nav_sample_ = false;
   healthy_since_ = 0;
   nav_ok_since_ = 0;
   step_requested_ = false;
@@ -159,10 +161,14 @@ void VehicleApp::apply(const can::Decoded& m, time_us now) {
       break;
     }
     case can::DecodedType::kNav:
-      if (primary_.on_nav(m.nav) == Status::kOk) {
+      if (nav_frozen(m.nav)) {
+        ++counters_.nav_frozen;  // refused: the navigation ages and times out to safe
+      } else if (primary_.on_nav(m.nav) == Status::kOk) {
         have_nav_ = true;
         last_nav_ = m.nav.stamp;
         last_nav_rx_ = now;
+        last_nav_sample_ = m.nav;
+        have_nav_sample_ = true;
         ++counters_.nav_rx;
       } else {
         ++counters_.nav_rejected;
@@ -249,6 +255,22 @@ void VehicleApp::update_neighbour_links(time_us t) {
 std::uint8_t VehicleApp::neighbours_lost() const {
   static_assert(kMaxNeighbours <= 8, "the status field neighbours_lost has 8 bits");
   return static_cast<std::uint8_t>(liveness_.mask(NeighbourLink::kDropped));
+}
+
+// A later sample whose pose is bit for bit the last accepted one while that one said the
+// vehicle moves (by more than 1 mm or 0.1 mrad over the interval) is a frozen sensor, not a
+// vehicle at rest: the pose cannot stand still at a non-zero velocity.
+bool VehicleApp::nav_frozen(const NavSolution& n) const {
+  // (Not have_nav_: entering safe forgets the navigation, not what the sensor last said.)
+  if (!have_nav_sample_ || n.stamp <= last_nav_sample_.stamp) return false;
+  const NavSolution& p = last_nav_sample_;
+  for (int k = 0; k < 5; ++k) {
+    if (n.eta[k] != p.eta[k]) return false;
+  }
+  const real_t dt = seconds(n.stamp - p.stamp);
+  const real_t lin = p.nu.head<3>().cwiseAbs().maxCoeff() * dt;
+  const real_t ang = p.nu.tail<2>().cwiseAbs().maxCoeff() * dt;
+  return lin > R(1e-3) || ang > R(1e-4);
 }
 
 // Navigation age by receive time: a stamp cannot make a sample look younger than its receive

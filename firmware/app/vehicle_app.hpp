@@ -30,11 +30,12 @@
 // mode stays run, the status reports it in neighbours_lost); with no neighbour left the vehicle
 // tracks the virtual leader alone. Its next broadcast brings it back, without restart.
 //
-// Inputs are checked before use: stamps may lead the receive time by at most max_stamp_lead
-// (the decoder refuses the rest), navigation counts as fresh by min(stamp, receive time +
-// max_stamp_lead), TimeSyncs (clock and end of run) come only from the configured time master,
-// a leader reference is validated (validate(HelixParams)) and a refused one leaves the last
-// good one in force.
+// Inputs are checked before use: a navigation pose that stands still at a non-zero velocity is
+// a frozen sensor and refused (so the navigation times out to safe); stamps may lead the receive
+// time by at most max_stamp_lead (the decoder refuses the rest), navigation counts as fresh by
+// min(stamp, receive time + max_stamp_lead), TimeSyncs (clock and end of run) come only from the
+// configured time master, a leader reference is validated (validate(HelixParams)) and a refused one
+// leaves the last good one in force.
 //
 // Neighbours' trajectories are applied to the controller just before a step, and only those
 // stamped before the step time: a plan broadcast at this same instant (a faster neighbour in
@@ -74,6 +75,7 @@ struct AppConfig {
 struct AppCounters {
   std::uint32_t nav_rx = 0;
   std::uint32_t nav_rejected = 0;  // decoded but refused by the controller (non-finite, singular)
+  std::uint32_t nav_frozen = 0;    // refused: the pose stood still at a non-zero velocity
   std::uint32_t traj_rx = 0;
   std::uint32_t traj_rejected = 0;        // decoded but refused by the controller
   std::uint32_t commands_rx = 0;          // leader references, mode and parameter commands decoded
@@ -135,6 +137,7 @@ class VehicleApp {
   void apply_neighbour_plans(time_us t);
   void update_neighbour_links(time_us t);
   bool nav_fresh(time_us t) const;
+  bool nav_frozen(const NavSolution& n) const;
   bool command_ok(const Vec5& tau) const;
   void apply_leader_reference(const HelixParams& helix);
   VehicleMode choose_mode(time_us t);
@@ -153,8 +156,10 @@ class VehicleApp {
   time_us start_time_ = 0;
   bool started_ = false;
   bool have_nav_ = false;
-  time_us last_nav_ = 0;       // stamp of the last accepted navigation sample
-  time_us last_nav_rx_ = 0;    // its receive time
+  time_us last_nav_ = 0;           // stamp of the last accepted navigation sample
+  time_us last_nav_rx_ = 0;        // its receive time
+  NavSolution last_nav_sample_{};  // the sample itself (frozen-sensor check)
+  bool have_nav_sample_ = false;
   time_us stamp_lead_ = 0;     // max_stamp_lead in force
   time_us healthy_since_ = 0;  // conditions for kRun continuously true since
   time_us nav_ok_since_ = 0;   // navigation continuously fresh since

@@ -53,7 +53,8 @@ class InProcessFirmware {
         throw std::runtime_error("vehicle " + std::to_string(i + 1) +
                                  ": firmware rejected its configuration: " + to_string(st));
       }
-      ports_.push_back(VehiclePort{&bus_->port(i), &hooks, i, &now_, &faults_});
+      ports_.push_back(VehiclePort{&bus_->port(i), &hooks, i, &now_, &faults_, &held_,
+                                   micros(s.control_period)});
       drivers_.emplace_back((*apps_)[i], ports_.back());
     }
   }
@@ -64,6 +65,16 @@ class InProcessFirmware {
   void run(time_us t) {
     bus_->set_time(t);
     now_ = t;
+    // Delayed broadcasts whose time has come go on the bus first, in the order they were sent.
+    std::size_t kept = 0;
+    for (std::size_t k = 0; k < held_.size(); ++k) {
+      if (held_[k].due <= t) {
+        (void)bus_->port(held_[k].vehicle).send(held_[k].frame, 0);
+      } else {
+        held_[kept++] = held_[k];
+      }
+    }
+    held_.resize(kept);
     for (std::size_t i = 0; i < ports_.size(); ++i) {
       can::CanFrame f;
       while (ports_[i].receive(&f, 0) == hal::RecvResult::kFrame) {
@@ -80,6 +91,12 @@ class InProcessFirmware {
   const std::vector<VehicleApp>& apps() const { return *apps_; }
 
  private:
+  // A frame held back by a broadcast_delay fault until `due`.
+  struct Held {
+    time_us due;
+    std::size_t vehicle;
+    can::CanFrame frame;
+  };
   // A vehicle's port, with the test hook that may lose a frame the vehicle sends.
   struct VehiclePort {
     Bus::Port* port;
@@ -87,6 +104,8 @@ class InProcessFirmware {
     std::size_t vehicle;
     const time_us* now;
     const FaultPlan* const* faults;
+    std::vector<Held>* held;
+    time_us control_period;
     hal::SendResult send(const can::CanFrame& f, std::uint64_t deadline_us) {
       const double t = static_cast<double>(*now) * 1e-6;
       if (hooks->drop_frame && hooks->drop_frame(vehicle, f, t)) {
@@ -102,6 +121,12 @@ class InProcessFirmware {
         if (is_kind(f, can::MessageKind::kTrajectory)) {
           const FaultPlan::BroadcastFate fate = (*faults)->peek_broadcast(vehicle, t);
           if (fate.copies == 0) return hal::SendResult::kSent;
+          if (fate.delay > 0) {
+            for (int c = 0; c < fate.copies; ++c) {
+              held->push_back(Held{*now + fate.delay * control_period, vehicle, f});
+            }
+            return hal::SendResult::kSent;
+          }
           if (fate.copies > 1) (void)port->send(f, deadline_us);
         }
       }
@@ -122,6 +147,7 @@ class InProcessFirmware {
   std::vector<LockstepDriver<VehiclePort>> drivers_;
   time_us now_ = 0;
   const FaultPlan* faults_ = nullptr;
+  std::vector<Held> held_;
 };
 
 // The fleet loop's transport over a CAN bus: navigation and TimeSync frames out, force

@@ -48,7 +48,9 @@ struct Bench {
   void nav(time_us stamp) {
     NavSolution s;
     s.stamp = stamp;
-    s.eta << R(30), R(5), R(-6), R(0), R(1.5);
+    // The pose moves with the velocity it reports (a pose standing still at 0.5 m/s
+    // would be refused as a frozen sensor).
+    s.eta << R(30) + R(0.5) * seconds(s.stamp), R(5), R(-6), R(0), R(1.5);
     s.nu << R(0.5), R(0), R(0), R(0), R(0.01);
     send(vehicle, s);
   }
@@ -370,4 +372,31 @@ TEST_CASE("app: a failed init leaves the app not ready") {
   REQUIRE(b.app.init(c) != Status::kOk);
   b.app.step(b.t);
   REQUIRE(b.app.outbox_size() == 0);
+}
+
+TEST_CASE("app: a frozen navigation sensor (pose standing still at a non-zero velocity) is "
+          "refused and times out to safe, and the vehicle recovers when it moves again") {
+  const sim::Scenario s = paper();
+  Bench b(sim::app_config(s, 1, can::FrameMode::kFd));
+  REQUIRE(b.period().mode == VehicleMode::kRun);
+  NavSolution frozen;
+  frozen.stamp = b.t - 100000;
+  frozen.eta << R(30) + R(0.5) * seconds(frozen.stamp), R(5), R(-6), R(0), R(1.5);
+  frozen.nu << R(0.5), R(0), R(0), R(0), R(0.01);
+  // The same pose with advancing stamps for 3 periods (15 samples): every repeat refused.
+  VehicleMode m = VehicleMode::kRun;
+  for (int p = 0; p < 3; ++p) {
+    for (int k = 0; k < 5; ++k) {
+      frozen.stamp = b.t - static_cast<time_us>(4 - k) * 20000;
+      b.send(b.vehicle, frozen);
+    }
+    m = b.period(false).mode;
+  }
+  REQUIRE(b.app.counters().nav_frozen == 15);
+  REQUIRE(m == VehicleMode::kSafe);
+  REQUIRE(b.last_force().isZero(0.0));
+  // Moving samples again: run after recovery_hold.
+  for (int k = 0; k < 8; ++k) m = b.period().mode;
+  REQUIRE(m == VehicleMode::kRun);
+  REQUIRE(b.app.counters().nav_frozen == 15);
 }

@@ -124,7 +124,9 @@ struct LinkBench {
     for (int k = 0; k < 5; ++k) {
       NavSolution s;
       s.stamp = t - static_cast<time_us>(4 - k) * 20000;
-      s.eta << R(30), R(5), R(-6), R(0), R(1.5);
+      // The pose moves with the velocity it reports (a pose standing still at 0.5 m/s
+      // would be refused as a frozen sensor).
+      s.eta << R(30) + R(0.5) * seconds(s.stamp), R(5), R(-6), R(0), R(1.5);
       s.nu << R(0.5), R(0), R(0), R(0), R(0.01);
       send(vehicle, s);
     }
