@@ -6,6 +6,7 @@ find_package(CLI11 REQUIRED)
 file(GLOB_RECURSE AUV_SIM_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/plant/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/scenario/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/faults/fault_plan.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/runner/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/metrics/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/output/*.cpp
@@ -48,6 +49,7 @@ if(AUV_BUILD_HOST)
 endif()
 
 add_subdirectory(can_sil)
+add_subdirectory(faults)
 
 # Host tools: the DBC generator (from the firmware's message catalogue) and the userspace CAN hub.
 add_subdirectory(tools)

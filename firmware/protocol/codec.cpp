@@ -181,14 +181,14 @@ constexpr std::array<std::uint64_t, kStatusSignals> kStatusRawMax = status_raw_m
 constexpr std::uint32_t kStageLsb = static_cast<std::uint32_t>(kStageLsbUs);
 static_assert(static_cast<double>(kStageLsb) == kStageLsbUs, "stage resolution is whole us");
 constexpr bool stage_fields_alike() {
-  for (std::size_t i = 10; i < kStatusSignals; ++i) {
+  for (std::size_t i = 10; i < 19; ++i) {
     if (kStatusRawMax[i] != kStatusRawMax[10] || kControllerStatusSignals[i].scale != kStageLsbUs) {
       return false;
     }
   }
-  return kStatusSignals == 19;
+  return kStatusSignals == 20;
 }
-static_assert(stage_fields_alike(), "signals 10..18 are the nine stage times");
+static_assert(stage_fields_alike(), "signals 10..18 are the nine stage times, 19 the lost links");
 // A stage time as its raw field: rounded down to the 4 us resolution, saturated to the field.
 std::uint64_t stage_raw(std::uint32_t v) {
   const std::uint64_t raw = v / kStageLsb;
@@ -216,7 +216,8 @@ std::size_t pack(const ControllerStatusMsg& m, std::uint8_t* buf, std::size_t ca
                                              stage_raw(m.control.mean_us),
                                              stage_raw(m.publish.min_us),
                                              stage_raw(m.publish.max_us),
-                                             stage_raw(m.publish.mean_us)};
+                                             stage_raw(m.publish.mean_us),
+                                             m.neighbours_lost};
   if (cap < d.fixed_bytes) return 0;
   std::memset(buf, 0, d.fixed_bytes);
   for (std::size_t i = 0; i < kStatusSignals; ++i) {
@@ -227,7 +228,7 @@ std::size_t pack(const ControllerStatusMsg& m, std::uint8_t* buf, std::size_t ca
 }
 
 UnpackResult unpack(const std::uint8_t* buf, std::size_t n, ControllerStatusMsg* out) {
-  double v[19];
+  double v[20];
   const UnpackResult res =
       unpack_fixed(message_def(MessageKind::kControllerStatus), buf, n, v, true);
   if (res != UnpackResult::kOk) return res;
@@ -241,6 +242,7 @@ UnpackResult unpack(const std::uint8_t* buf, std::size_t n, ControllerStatusMsg*
   out->frames_dropped = static_cast<std::uint32_t>(v[7]);
   out->nav_rx = static_cast<std::uint32_t>(v[8]);
   out->traj_rx = static_cast<std::uint32_t>(v[9]);
+  out->neighbours_lost = static_cast<std::uint8_t>(v[19]);
   StageTiming* st[3] = {&out->decode, &out->control, &out->publish};
   for (int s = 0; s < 3; ++s) {
     st[s]->min_us = stage_field(v[10 + 3 * s]);

@@ -23,6 +23,7 @@
 #include "hal/linux/candump_log.hpp"
 #include "hal/linux/hub_bus.hpp"
 #include "hal/linux/socketcan_bus.hpp"
+#include "sim_host/faults/fault_plan.hpp"
 #include "sim_host/runner/sil_runner.hpp"
 #include "sim_host/scenario/scenario.hpp"
 
@@ -50,6 +51,7 @@ struct CanSilResult {
   std::uint64_t frames_sent = 0, frames_received = 0;
   can::DropCounters sim_drops;  // what the simulator's own decoder dropped
   hal::BusStats bus;            // the simulator's bus backend (rx_overflow: frames lost)
+  FaultCounts faults;           // what the scenario's [[faults]] did
 };
 
 // AppConfig of vehicle i from the scenario, as its firmware reads it from the vehicle file the
