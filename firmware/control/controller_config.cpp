@@ -14,6 +14,16 @@ bool positive(const Vec5& v) {
 
 }  // namespace
 
+MpcWeights hierarchical_dlmpc_weights() {
+  MpcWeights w;
+  w.q1 << R(1e3), R(1e3), R(1e3), R(3e4), R(3e4);
+  w.qij << R(1e3), R(1e3), R(1e3), R(10), R(10);
+  w.q2 = Vec5::Constant(R(1e2));
+  w.r1 << R(40), R(40), R(40), R(100), R(100);
+  w.r2 = Vec5::Constant(R(2e-5));
+  return w;
+}
+
 ObserverSettings observer_settings(const ControllerConfig& c) {
   ObserverSettings o;
   // Scheme (b) runs with its own observer (the linear ESO of [30]); every other scheme with

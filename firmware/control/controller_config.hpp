@@ -34,6 +34,15 @@ struct MpcWeights {
   Vec5 r2;   // R_i2
 };
 
+// Scheme (a)'s weights when a configuration gives none of its own (docs/solver.md, "Weights").
+// Table 2's position weights, with the attitude weight of Q1 raised to 3e4: in the transit the
+// position layer otherwise pitches and yaws to the velocity box's diagonal and the way back at
+// the rate limits (0.1 rad/s pitch, 0.3 rad/s yaw) takes longer than the 1 s horizon sees, so
+// the attitude, not the position, sets the convergence time. R1, R2 and Q2 retuned for vehicle
+// set A: with Table 2's values (R1 = 1e-2, R2 = 1e-1, angular Q2 = 10) the layers do not
+// converge on that vehicle (the velocity layer barely moves the force off its feed-forward).
+MpcWeights hierarchical_dlmpc_weights();
+
 // Observer gains of Table 2.
 struct ObserverGains {
   // Defaults: Table 2, so a configuration that does not set them is still a valid observer.
@@ -59,7 +68,10 @@ struct MpcSettings {
   // demand: V' <= -kappa s e^T L Kp e. kappa = 1 forces the first input onto the saturated
   // law's corner of the box (greedy, bang-bang in the transient); any kappa > 0 keeps V' < 0.
   real_t lyapunov_share = R(0.5);
-  real_t velocity_margin = R(0.01);
+  // Share of nu_max the velocity layer keeps free: 0.05 leaves room for the Coriolis coupling
+  // of a pitch or yaw recovery at the rate limits (with 0.01, one to seven 10 Hz samples of the
+  // paper run leave the velocity box once the attitude is weighted as above).
+  real_t velocity_margin = R(0.05);
 };
 
 // Scheme (b), conventional DLMPC [30]: gains of the backstepping law behind its contraction

@@ -449,7 +449,7 @@ Scenario load_scenario(const std::string& path) {
   }
   if (r.has("astasmc")) read_astasmc(r.sub("astasmc"), &c.astasmc);
   if (r.has("conventional_dlmpc")) read_conventional(r.sub("conventional_dlmpc"), &c.conventional);
-  s.hierarchical_weights = c.weights;
+  s.hierarchical_weights = hierarchical_dlmpc_weights();  // the firmware's defaults for (a)
   if (r.has("hierarchical_dlmpc")) {
     Reader t = r.sub("hierarchical_dlmpc");
     MpcWeights& w = s.hierarchical_weights;

@@ -70,8 +70,8 @@ struct Scenario {
   // offset, neighbours) and what the simulator shares with the controller in double (nominal
   // model, reference, limits, periods, scheme).
   ControllerConfig controller{};
-  // Scheme (a)'s own MPC weights ([hierarchical_dlmpc]; default: the [gains] ones). Table 2's
-  // R1, R2, Q2 do not converge with vehicle set A (docs/solver.md, "Weights").
+  // Scheme (a)'s own MPC weights ([hierarchical_dlmpc]; default: the firmware's,
+  // hierarchical_dlmpc_weights(); Table 2's do not converge with vehicle set A, docs/solver.md).
   MpcWeights hierarchical_weights{};
 
   std::vector<VehicleSpec> vehicles;

@@ -1,0 +1,169 @@
+// Scheme (a) with the firmware's defaults: neighbour targets past the end of a broadcast, the
+// paper scenario's convergence, steady error, limits and Lyapunov constraints without a
+// [hierarchical_dlmpc] table, and a steady along-track offset that does not grow with the
+// disturbance.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <string>
+
+#include "firmware/control/mpc/neighbour_targets.hpp"
+#include "firmware/reference/helix.hpp"
+#include "sim_host/metrics/metrics.hpp"
+#include "sim_host/runner/sil_runner.hpp"
+#include "sim_host/scenario/scenario.hpp"
+
+using namespace auv;
+
+namespace {
+
+constexpr bool kDouble = sizeof(real_t) == 8;
+constexpr int kN = static_cast<int>(kDefaultHorizon);
+
+std::string scenario(const char* name) {
+  return std::string(AUV_SOURCE_DIR) + "/sim_host/scenarios/" + name;
+}
+
+// Broadcast of eta(stamp + k h), k = 0..N, as a neighbour sends it.
+template <class F>
+TrajectoryBroadcast broadcast(F eta, time_us stamp, time_us period) {
+  TrajectoryBroadcast b;
+  b.length = static_cast<std::uint8_t>(kN + 1);
+  b.stamp = stamp;
+  b.period = period;
+  for (int k = 0; k <= kN; ++k) b.eta[static_cast<std::size_t>(k)] = eta(stamp + period * k);
+  return b;
+}
+
+// Mean along-track error of vehicle i over t >= from: (p - p_ir) projected on the reference's
+// horizontal heading psi_r. A lag behind the slot is negative.
+double mean_along_track(const sim::RunLog& log, std::size_t i, double from) {
+  double sum = 0;
+  int n = 0;
+  for (std::size_t k = 0; k < log.t.size(); ++k) {
+    if (log.t[k] < from) continue;
+    const sim::VehicleSample& v = log.steps[k][i];
+    const double psi = v.eta_ref[4];
+    sum += v.eta_error[0] * std::cos(psi) + v.eta_error[1] * std::sin(psi);
+    ++n;
+  }
+  return n > 0 ? sum / n : 0.0;
+}
+
+}  // namespace
+
+TEST_CASE("neighbour targets past a broadcast's end follow the neighbour's motion") {
+  NeighbourSet set;
+  set.count = 1;
+  set.index[0] = 0;
+  set.weight[0] = R(1);
+  set.relative[0] << R(0), R(6), R(0), R(0), R(0);
+  const time_us h = 100000;
+  std::array<TrajectoryBroadcast, kMaxNeighbours> plans{};
+  std::array<bool, kMaxNeighbours> have{};
+  have[0] = true;
+  std::array<real_t, kMaxNeighbours> w{};
+  std::array<std::array<Vec5, kN + 1>, kMaxNeighbours> target{};
+
+  SECTION("constant acceleration: exact") {
+    const auto eta = [](time_us t) {
+      const real_t s = static_cast<real_t>(t) * R(1e-6);
+      Vec5 e;
+      e << R(1) + R(0.5) * s + R(0.02) * s * s, R(-2) - R(0.3) * s, R(0.01) * s * s, R(0),
+          R(1) + R(0.05) * s;
+      return e;
+    };
+    plans[0] = broadcast(eta, 5 * h, h);
+    // One step old, as broadcasts arrive: the last target is one sample past the end.
+    REQUIRE(neighbour_targets<kN>(set, 6 * h, &plans, &have, &w, &target) == 1);
+    for (int k = 0; k <= kN; ++k) {
+      const Vec5 want = eta(6 * h + h * k) + set.relative[0];
+      const Vec5 got = target[0][static_cast<std::size_t>(k)];
+      CHECK((got - want).cwiseAbs().maxCoeff() <= (kDouble ? R(1e-12) : R(2e-5)));
+    }
+  }
+
+  SECTION("the paper's helix: within the third-difference bound, not |eta_r'| h behind") {
+    const HelixParams hp = helix_params_paper();
+    const auto eta = [&](time_us t) { return helix_reference(hp, seconds(t)).eta; };
+    plans[0] = broadcast(eta, 1000 * h, h);
+    REQUIRE(neighbour_targets<kN>(set, 1001 * h, &plans, &have, &w, &target) == 1);
+    const Vec5 want = eta(1001 * h + h * kN) + set.relative[0];
+    const Vec5 got = target[0][static_cast<std::size_t>(kN)];
+    // Newton's quadratic extrapolation one sample on: error |eta'''| h^3 = R w^3 h^3 = 1.4e-7 m
+    // (holding the last pose instead: |eta'| h = 5.5 cm).
+    const real_t w_rate = hp.angular_rate;
+    const real_t bound = hp.radius * w_rate * w_rate * w_rate * R(1e-3);
+    const real_t err = (got - want).head<3>().norm();
+    CHECK(err <= (kDouble ? R(1.01) * bound : R(2e-5)));
+    const Vec5 held = plans[0].eta[kN] + set.relative[0];
+    CHECK((held - want).head<3>().norm() > R(0.05));
+  }
+
+  SECTION("a stale broadcast is extrapolated no further than one horizon") {
+    const auto eta = [](time_us t) {
+      Vec5 e;
+      e << static_cast<real_t>(t) * R(1e-6), R(0), R(0), R(0), R(0);
+      return e;
+    };
+    plans[0] = broadcast(eta, 0, h);
+    REQUIRE(neighbour_targets<kN>(set, 100 * h, &plans, &have, &w, &target) == 1);
+    // x = 1 m/s: the held extrapolation is at t = (2 N) h, the broadcast's end plus N samples.
+    CHECK(std::fabs(target[0][0][0] - R(2 * kN) * R(0.1)) <= R(1e-5));
+    CHECK(target[0][kN][0] == target[0][0][0]);
+  }
+}
+
+TEST_CASE(
+    "scheme (a), firmware defaults: paper scenario converges fast, offset-free, in the boxes") {
+  sim::Scenario s = sim::load_scenario(scenario("paper.toml"));
+  s.scheme = "hierarchical_dlmpc";
+  s.duration = 200.0;
+  const sim::RunLog log = sim::run_sil(s);
+  const sim::Summary sum = sim::summarize(log);
+  INFO(sim::format_summary(sum, "hierarchical_dlmpc, defaults"));
+  CHECK(sum.convergence_time > 0);
+  CHECK(sum.convergence_time <= 13.0);
+  // Mean |p_3 - p_3r| over t >= 130 s: the held-end neighbour targets left 1.9 mm here.
+  CHECK(sum.tracked_mean_error <= (kDouble ? 10e-6 : 30e-6));
+  CHECK(sum.force_violations == 0);
+  CHECK(sum.velocity_violations == 0);
+  CHECK(sum.state_violations == 0);
+  CHECK(sum.controller_faults == 0);
+  const double tol = kDouble ? 1e-9 : 1e-4;
+  long lyapunov_misses = 0, fallbacks = 0;
+  for (const auto& row : log.steps) {
+    for (const sim::VehicleSample& v : row) {
+      fallbacks += v.diag.mpc_fallback ? 1 : 0;
+      const double bp = static_cast<double>(v.diag.v_p_rate_bound);
+      const double bv = static_cast<double>(v.diag.v_v_rate_bound);
+      if (static_cast<double>(v.diag.v_p_rate_cmd) > bp + tol * (1.0 + std::fabs(bp))) {
+        ++lyapunov_misses;
+      }
+      if (static_cast<double>(v.diag.v_v_rate_cmd) > bv + tol * (1.0 + std::fabs(bv))) {
+        ++lyapunov_misses;
+      }
+    }
+  }
+  CHECK(fallbacks == 0);
+  CHECK(lyapunov_misses == 0);
+}
+
+TEST_CASE("scheme (a): the steady along-track offset does not grow with the disturbance") {
+  double along[2];
+  const char* files[2] = {"paper.toml", "paper_5x_disturbance.toml"};
+  for (int i = 0; i < 2; ++i) {
+    sim::Scenario s = sim::load_scenario(scenario(files[i]));
+    s.scheme = "hierarchical_dlmpc";
+    s.duration = 160.0;
+    const sim::RunLog log = sim::run_sil(s);
+    along[i] = mean_along_track(log, 2, 130.0);
+  }
+  INFO("mean along-track error of AUV 3, t >= 130 s: 1x " << along[0] << " m, 5x " << along[1]
+                                                          << " m");
+  // Held-end targets: -1.9 mm at 1x and growing with the disturbance. Extrapolated: what is
+  // left is the cross-track and vertical response to the oscillating disturbance, whose mean
+  // along the track is below a micrometre in both.
+  const double bound = kDouble ? 2e-6 : 10e-6;
+  CHECK(std::fabs(along[0]) <= bound);
+  CHECK(std::fabs(along[1]) <= bound);
+}
