@@ -95,6 +95,15 @@ if(PkgConfig_FOUND AND NOT AUV_REAL_FLOAT)
     set_tests_properties(test_ipopt_agreement PROPERTIES LABELS ipopt)
   endif()
 endif()
+# The in-box limit (sim_host/tools/min_time), on a small case.
+if(TARGET auv_min_time_lib)
+  add_executable(test_min_time ipopt/test_min_time.cpp)
+  target_link_libraries(test_min_time PRIVATE auv_min_time_lib Catch2::Catch2WithMain)
+  target_compile_options(test_min_time PRIVATE -Wall -Wextra -Werror)
+  target_compile_definitions(test_min_time PRIVATE AUV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_test(NAME test_min_time COMMAND test_min_time)
+  set_tests_properties(test_min_time PROPERTIES LABELS ipopt)
+endif()
 
 # libFuzzer targets (tests/fuzz), clang only: cmake --preset host-fuzz.
 option(AUV_BUILD_FUZZ "Build the libFuzzer targets in tests/fuzz (clang)" OFF)

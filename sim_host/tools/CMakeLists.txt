@@ -29,3 +29,5 @@ add_test(NAME record_replay_up_to_date
   COMMAND auv_record_replay -s ${PROJECT_SOURCE_DIR}/sim_host/scenarios/paper.toml
           --scheme hierarchical_dlmpc --vehicle 1 --seconds 20
           --check ${PROJECT_SOURCE_DIR}/tests/target/replay/paper_replay_${AUV_REPLAY_SCALAR}.bin)
+
+add_subdirectory(min_time)
