@@ -24,6 +24,34 @@ MpcWeights hierarchical_dlmpc_weights() {
   return w;
 }
 
+Vec5 force_limited_velocity(const VehicleParams& p, const Limits& l, real_t force_share,
+                            real_t munk_share) {
+  Vec5 cap = l.nu_max;
+  if (force_share > R(0)) {
+    for (int k = 0; k < 3; ++k) {
+      // d_l v + d_q v^2 = share tau_max, the positive root (the stable form for small d_q).
+      const real_t f = force_share * l.tau_max[k];
+      const real_t dl = p.linear_damping[k], dq = p.quadratic_damping[k];
+      real_t v = cap[k];
+      if (dq > R(0)) {
+        v = R(2) * f / (dl + std::sqrt(dl * dl + R(4) * dq * f));
+      } else if (dl > R(0)) {
+        v = f / dl;
+      }
+      if (v < cap[k]) cap[k] = v;
+    }
+  }
+  if (munk_share > R(0)) {
+    // Yaw: |m22 - m11| u v, pitch: |m11 - m33| u w; the secondary axis (v, w) gives way.
+    const real_t dy = std::fabs(p.mass[1] - p.mass[0]);
+    const real_t dp = std::fabs(p.mass[0] - p.mass[2]);
+    const real_t ny = munk_share * l.tau_max[4], np = munk_share * l.tau_max[3];
+    if (dy * cap[0] * cap[1] > ny) cap[1] = ny / (dy * cap[0]);
+    if (dp * cap[0] * cap[2] > np) cap[2] = np / (dp * cap[0]);
+  }
+  return cap;
+}
+
 ObserverSettings observer_settings(const ControllerConfig& c) {
   ObserverSettings o;
   // Scheme (b) runs with its own observer (the linear ESO of [30]); every other scheme with
@@ -55,7 +83,9 @@ Status validate(const ControllerConfig& c) {
   if (check(observer_settings(c)) != ObserverCheck::kOk) return Status::kInvalidArgument;
   if (!(c.mpc.model_uncertainty >= R(0) && c.mpc.model_uncertainty <= R(10)) ||
       !(c.mpc.velocity_margin >= R(0) && c.mpc.velocity_margin <= R(0.5)) ||
-      !(c.mpc.lyapunov_share > R(0) && c.mpc.lyapunov_share <= R(1))) {
+      !(c.mpc.lyapunov_share > R(0) && c.mpc.lyapunov_share <= R(1)) ||
+      !(c.mpc.force_share >= R(0) && c.mpc.force_share <= R(1)) ||
+      !(c.mpc.munk_share >= R(0) && c.mpc.munk_share <= R(1))) {
     return Status::kInvalidArgument;
   }
   return Status::kOk;

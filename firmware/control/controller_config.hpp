@@ -43,6 +43,12 @@ struct MpcWeights {
 // converge on that vehicle (the velocity layer barely moves the force off its feed-forward).
 MpcWeights hierarchical_dlmpc_weights();
 
+// Largest |nu_k| the position layer may plan (see MpcSettings::force_share): min of nu_max and
+// the force- and Munk-limited speeds; an undamped axis (zero damping, which validation
+// allows) is limited by nu_max alone.
+Vec5 force_limited_velocity(const VehicleParams& p, const Limits& l, real_t force_share,
+                            real_t munk_share);
+
 // Observer gains of Table 2.
 struct ObserverGains {
   // Defaults: Table 2, so a configuration that does not set them is still a valid observer.
@@ -72,6 +78,12 @@ struct MpcSettings {
   // of a pitch or yaw recovery at the rate limits (with 0.01, one to seven 10 Hz samples of the
   // paper run leave the velocity box once the attitude is weighted as above).
   real_t velocity_margin = R(0.05);
+  // Force-aware velocity box of the position layer (docs/solver.md, "Velocity box"): per
+  // translational axis, the speed the model's damping lets force_share of tau_max hold, and
+  // the Munk moments of diagonal motion, (m22 - m11) u v and (m11 - m33) u w, kept within
+  // munk_share of the yaw and pitch moments. 0 switches a share off.
+  real_t force_share = R(0);
+  real_t munk_share = R(0);
 };
 
 // Scheme (b), conventional DLMPC [30]: gains of the backstepping law behind its contraction

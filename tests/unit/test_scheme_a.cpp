@@ -6,7 +6,9 @@
 #include <cmath>
 #include <string>
 
+#include "firmware/control/controller_config.hpp"
 #include "firmware/control/mpc/neighbour_targets.hpp"
+#include "firmware/model/vehicle_params.hpp"
 #include "firmware/reference/helix.hpp"
 #include "sim_host/metrics/metrics.hpp"
 #include "sim_host/runner/sil_runner.hpp"
@@ -166,4 +168,38 @@ TEST_CASE("scheme (a): the steady along-track offset does not grow with the dist
   const double bound = kDouble ? 2e-6 : 10e-6;
   CHECK(std::fabs(along[0]) <= bound);
   CHECK(std::fabs(along[1]) <= bound);
+}
+
+TEST_CASE("force-limited velocity box: damping root, Munk cap, undamped axes, off by default") {
+  const VehicleParams p = vehicle_params_set_a();
+  Limits l;
+  l.nu_max << R(2), R(1.2), R(0.7), R(0.1), R(0.3);
+  l.tau_max << R(250), R(250), R(250), R(60), R(60);
+  l.z_min = R(-100);
+  l.z_max = R(20);
+  l.theta_max = R(0.5);
+  CHECK(force_limited_velocity(p, l, MpcSettings{}.force_share, MpcSettings{}.munk_share) ==
+        l.nu_max);
+  // Full thrust against the nominal damping: 70 u + 100 u^2 = 250 and 100 v + 200 v^2 = 250.
+  const Vec5 cap = force_limited_velocity(p, l, R(1), R(0));
+  const real_t tol = kDouble ? R(1e-12) : R(1e-5);
+  for (int k = 0; k < 2; ++k) {
+    const real_t v = cap[k];
+    CHECK(std::fabs(p.linear_damping[k] * v + p.quadratic_damping[k] * v * v - R(250)) <=
+          R(250) * tol);
+  }
+  CHECK(cap[2] == l.nu_max[2]);  // 0.90 m/s held in heave: the box's 0.7 binds
+  // The Munk yaw moment (m22 - m11) u v of the capped diagonal is held to half of N_max.
+  const Vec5 munk = force_limited_velocity(p, l, R(1), R(0.5));
+  CHECK(std::fabs((p.mass[1] - p.mass[0]) * munk[0] * munk[1] - R(30)) <= R(30) * tol);
+  CHECK(munk[1] < cap[1]);
+  // Zero damping (allowed by validation): nothing limits the speed but the box.
+  VehicleParams free = p;
+  free.linear_damping.setZero();
+  free.quadratic_damping.setZero();
+  const Vec5 open = force_limited_velocity(free, l, R(1), R(0));
+  CHECK(open == l.nu_max);
+  // Linear damping only: v = share tau / d_l.
+  free.linear_damping[0] = R(500);
+  CHECK(std::fabs(force_limited_velocity(free, l, R(1), R(0))[0] - R(0.5)) <= tol);
 }

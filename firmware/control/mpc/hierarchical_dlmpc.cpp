@@ -60,8 +60,10 @@ ReferenceSample position_reference_and_boxes(const ControllerConfig& c, const Mp
   // The velocity commands keep the velocity layer's margin inside the box (docs/solver.md,
   // "Velocity box"): a plan on nu_max itself would ask the velocity layer to sit on a bound its
   // first-input box keeps it off, and (23') could then not be met.
-  pd->u_lo = -(R(1) - c.mpc.velocity_margin) * c.limits.nu_max;
-  pd->u_hi = (R(1) - c.mpc.velocity_margin) * c.limits.nu_max;
+  const Vec5 nu_plan_max =
+      force_limited_velocity(c.nominal, c.limits, c.mpc.force_share, c.mpc.munk_share);
+  pd->u_lo = -(R(1) - c.mpc.velocity_margin) * nu_plan_max;
+  pd->u_hi = (R(1) - c.mpc.velocity_margin) * nu_plan_max;
   pd->u0_lo = pd->u_lo;
   pd->u0_hi = pd->u_hi;
   pd->x_lo = Vec5::Constant(-inf);
