@@ -487,11 +487,16 @@ TEST_CASE("hierarchical_dlmpc safeguards: optional, strict, and reach the config
   std::ifstream in(test::scenario_path("paper.toml"));
   std::stringstream text;
   text << in.rdbuf();
-  // Keys go into the scenario's own [hierarchical_dlmpc] table (TOML forbids a second one).
+  // Keys go into the scenario's own [hierarchical_dlmpc] table (TOML forbids a second one), or
+  // into a new one at the end when the scenario has none (the firmware's defaults).
   auto load_with = [&](const std::string& keys) {
     std::string t = text.str();
-    const std::size_t at = t.find('\n', t.find("[hierarchical_dlmpc]"));
-    t.insert(at + 1, keys);
+    const std::size_t table = t.find("[hierarchical_dlmpc]");
+    if (table == std::string::npos) {
+      t += "\n[hierarchical_dlmpc]\n" + keys;
+    } else {
+      t.insert(t.find('\n', table) + 1, keys);
+    }
     const std::string path = std::string("/tmp/auv_test_hier_table.toml");
     std::ofstream(path) << t;
     return sim::load_scenario(path);
