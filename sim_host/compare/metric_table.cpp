@@ -33,6 +33,18 @@ const MetricInfo kInfo[kMetricCount] = {
      "%.0f"},
     {"state_violations", "state viol.", "(step, vehicle) outside the depth or pitch box", "%.0f"},
     {"controller_faults", "ctrl faults", "steps where a controller returned no command", "%.0f"},
+    {"force_time_outside_s", "force out (s)",
+     "time with |tau_cmd| > tau_max, every plant step, summed over vehicles and axes", "%.2f"},
+    {"velocity_time_outside_s", "velocity out (s)",
+     "time with |nu| > nu_max (true state), every plant step, summed over vehicles and axes",
+     "%.2f"},
+    {"velocity_excess_pct", "velocity excess (%)",
+     "largest (|nu| - nu_max) / nu_max over vehicles, axes and plant steps", "%.3g"},
+    {"state_time_outside_s", "state out (s)",
+     "time outside the depth or pitch box, every plant step, summed over vehicles", "%.2f"},
+    {"lyapunov_violations", "Lyapunov viol.",
+     "scheme (a): (step, vehicle) at which (16') or (23') was not met or a layer fell back",
+     "%.0f"},
 };
 
 std::string fmt(const char* f, double v) {
@@ -89,6 +101,12 @@ SchemeRow row_from_summary(const std::string& scheme, const Summary& s) {
   v[kVelocityViolations] = static_cast<double>(s.velocity_violations);
   v[kStateViolations] = static_cast<double>(s.state_violations);
   v[kControllerFaults] = static_cast<double>(s.controller_faults);
+  v[kForceTimeOutside] = s.force_time_outside;
+  v[kVelocityTimeOutside] = s.velocity_time_outside;
+  v[kVelocityExcess] = 100 * s.velocity_excess_share;
+  v[kStateTimeOutside] = s.state_time_outside;
+  v[kLyapunovViolations] =
+      s.lyapunov_checked > 0 ? static_cast<double>(s.lyapunov_violations) : std::nan("");
   return r;
 }
 

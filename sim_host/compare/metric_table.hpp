@@ -26,6 +26,11 @@ enum MetricColumn : std::size_t {
   kVelocityViolations,   // count
   kStateViolations,      // count
   kControllerFaults,     // count
+  kForceTimeOutside,     // s, at the plant rate, summed over vehicles and axes
+  kVelocityTimeOutside,  // s, at the plant rate, summed over vehicles and axes
+  kVelocityExcess,       // %, largest (|nu| - nu_max) / nu_max at the plant rate
+  kStateTimeOutside,     // s, at the plant rate, summed over vehicles
+  kLyapunovViolations,   // count, scheme (a) only
   kMetricCount
 };
 

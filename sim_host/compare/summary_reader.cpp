@@ -173,6 +173,12 @@ SchemeRow read_summary_row(const std::string& path) {
   s.velocity_violations = static_cast<long>(number("velocity_violations"));
   s.state_violations = static_cast<long>(number("state_violations"));
   s.controller_faults = static_cast<long>(number("controller_faults"));
+  s.force_time_outside = number("force_time_outside_s");
+  s.velocity_time_outside = number("velocity_time_outside_s");
+  s.velocity_excess_share = number("velocity_excess_share");
+  s.state_time_outside = number("state_time_outside_s");
+  s.lyapunov_checked = static_cast<long>(number("lyapunov_checked"));
+  s.lyapunov_violations = static_cast<long>(number("lyapunov_violations"));
   return row_from_summary(scheme.text, s);
 }
 

@@ -19,6 +19,14 @@ std::string num(double v, const char* fmt = "%.6g") {
   return buf;
 }
 
+// A commanded Lyapunov rate within its bound up to the rounding of the controller's scalar:
+// the bound is met by the solver's constraint, so only rounding separates the two.
+bool lyapunov_rate_met(real_t rate, real_t bound) {
+  const double tol = sizeof(real_t) == 8 ? 1e-9 : 1e-4;
+  const double b = static_cast<double>(bound);
+  return static_cast<double>(rate) <= b + tol * (1.0 + std::fabs(b));
+}
+
 std::string time_or_never(double t) {
   return t < 0 ? "never" : num(t, "%.1f s");
 }
@@ -85,6 +93,13 @@ Summary summarize(const RunLog& log, const MetricThresholds& th) {
       if (v.diag.status == Status::kNotReady || v.diag.status == Status::kNonFinite) {
         ++s.controller_faults;
       }
+      if (v.diag.scheme == Scheme::kHierarchicalDlmpc && v.diag.status == Status::kOk) {
+        ++s.lyapunov_checked;
+        if (v.diag.mpc_fallback || !lyapunov_rate_met(v.diag.v_p_rate_cmd, v.diag.v_p_rate_bound) ||
+            !lyapunov_rate_met(v.diag.v_v_rate_cmd, v.diag.v_v_rate_bound)) {
+          ++s.lyapunov_violations;
+        }
+      }
       s.control_energy += v.tau_applied.squaredNorm() * h;
       if (k + 1 < steps) {
         s.total_variation += (log.steps[k + 1][i].tau_applied - v.tau_applied).cwiseAbs().sum();
@@ -92,6 +107,20 @@ Summary summarize(const RunLog& log, const MetricThresholds& th) {
     }
   }
   s.rms_position_error = std::sqrt(sum_sq / static_cast<double>(steps * n));
+  const PlantRateBoxes& b = log.plant_rate;
+  s.force_time_outside = static_cast<double>(b.force_steps) * b.step;
+  s.velocity_time_outside = static_cast<double>(b.velocity_steps) * b.step;
+  s.state_time_outside = static_cast<double>(b.state_steps) * b.step;
+  s.force_excess = b.force_excess;
+  s.velocity_excess = b.velocity_excess;
+  for (int a = 0; a < 5; ++a) {
+    if (log.nu_max[a] > 0) {
+      s.velocity_excess_share =
+          std::max(s.velocity_excess_share, b.velocity_excess[a] / log.nu_max[a]);
+    }
+  }
+  s.depth_excess = b.depth_excess;
+  s.pitch_excess = b.pitch_excess;
   if (tracked_count > 0) s.tracked_mean_error = tracked_sum / static_cast<double>(tracked_count);
   return s;
 }
@@ -130,6 +159,16 @@ std::string format_summary(const Summary& s, const std::string& title) {
   o << "  violations            force " << s.force_violations << ", velocity "
     << s.velocity_violations << ", state box " << s.state_violations << ", controller faults "
     << s.controller_faults << "   (counted per step, vehicle and axis)\n";
+  o << "  at the plant rate     time outside: force " << num(s.force_time_outside, "%.2f")
+    << " s, velocity " << num(s.velocity_time_outside, "%.2f") << " s, state box "
+    << num(s.state_time_outside, "%.2f") << " s; largest excess: force "
+    << num(s.force_excess, "%.3g") << ", velocity " << num(100 * s.velocity_excess_share, "%.3g")
+    << " % of the box, depth " << num(s.depth_excess, "%.3g") << " m, pitch "
+    << num(s.pitch_excess, "%.3g") << " rad   (every plant step, summed over vehicles and axes)\n";
+  if (s.lyapunov_checked > 0) {
+    o << "  Lyapunov (16'), (23') not met at " << s.lyapunov_violations << " of "
+      << s.lyapunov_checked << " (step, vehicle)\n";
+  }
   return o.str();
 }
 
@@ -165,7 +204,17 @@ std::string summary_json(const Summary& s, const std::string& scenario, const st
   o << "  \"force_violations\": " << s.force_violations << ",\n";
   o << "  \"velocity_violations\": " << s.velocity_violations << ",\n";
   o << "  \"state_violations\": " << s.state_violations << ",\n";
-  o << "  \"controller_faults\": " << s.controller_faults << "\n";
+  o << "  \"controller_faults\": " << s.controller_faults << ",\n";
+  o << "  \"force_time_outside_s\": " << num(s.force_time_outside, "%.9g") << ",\n";
+  o << "  \"velocity_time_outside_s\": " << num(s.velocity_time_outside, "%.9g") << ",\n";
+  o << "  \"state_time_outside_s\": " << num(s.state_time_outside, "%.9g") << ",\n";
+  o << "  \"force_excess\": " << num(s.force_excess, "%.9g") << ",\n";
+  o << "  \"velocity_excess\": " << vec(s.velocity_excess) << ",\n";
+  o << "  \"velocity_excess_share\": " << num(s.velocity_excess_share, "%.9g") << ",\n";
+  o << "  \"depth_excess_m\": " << num(s.depth_excess, "%.9g") << ",\n";
+  o << "  \"pitch_excess_rad\": " << num(s.pitch_excess, "%.9g") << ",\n";
+  o << "  \"lyapunov_checked\": " << s.lyapunov_checked << ",\n";
+  o << "  \"lyapunov_violations\": " << s.lyapunov_violations << "\n";
   o << "}\n";
   return o.str();
 }

@@ -32,6 +32,20 @@ struct Summary {
   long velocity_violations = 0;       // (step, vehicle, axis) with |nu| > nu_max
   long state_violations = 0;          // (step, vehicle) outside the depth or pitch box
   long controller_faults = 0;         // steps where the controller returned no command
+  // The same boxes at the plant's rate (docs/metrics.md, "Constraints at the plant rate"):
+  // time outside summed over vehicles (and axes), and the largest excess.
+  double force_time_outside = 0;          // s, (plant step, vehicle, axis) with |tau_cmd| > tau_max
+  double velocity_time_outside = 0;       // s, (plant step, vehicle, axis) with |nu| > nu_max
+  double state_time_outside = 0;          // s, (plant step, vehicle) outside the depth or pitch box
+  double force_excess = 0;                // N or N m, largest |tau_cmd| - tau_max
+  Vec5d velocity_excess = Vec5d::Zero();  // per axis, largest |nu| - nu_max
+  double velocity_excess_share = 0;       // max over axes of (|nu| - nu_max) / nu_max
+  double depth_excess = 0, pitch_excess = 0;  // m, rad: largest distance outside the state box
+  // Scheme (a)'s Lyapunov constraints (16'), (23'): (step, vehicle) at which the controller
+  // reported them, and those at which the commanded rate exceeded its bound (beyond rounding)
+  // or a layer fell back to the backstepping laws. Both 0 for the other schemes.
+  long lyapunov_checked = 0;
+  long lyapunov_violations = 0;
   MetricThresholds thresholds;
 };
 

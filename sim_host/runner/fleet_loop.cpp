@@ -59,6 +59,7 @@ RunLog run_fleet(const Scenario& s, Transport& transport, const LoopOptions& opt
   log.z_min = s.z_min;
   log.z_max = s.z_max;
   log.theta_max = s.theta_max;
+  log.plant_rate.step = s.plant_step;
   log.t.reserve(total / ctrl_every + 1);
   log.steps.reserve(total / ctrl_every + 1);
 
@@ -97,6 +98,10 @@ RunLog run_fleet(const Scenario& s, Transport& transport, const LoopOptions& opt
       log.steps.push_back(std::move(row));
       if (options.on_step) options.on_step(log);
       progress.update(k, total, t);
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      const PlantState& x = fleet.plant(i).state();
+      log.check_plant_step(x.eta, x.nu, tau_hold[i]);
     }
     if (k == total) break;
     fleet.step(t, s.plant_step, tau_hold);

@@ -147,7 +147,9 @@ TEST_CASE("The harder sea runs for every scheme and the table has every column")
     REQUIRE(f[2] == "1");  // every scheme ran
     for (std::size_t c = 0; c < kMetricCount; ++c) {
       INFO(f[0] << " " << metric_info(c).key);
-      REQUIRE(!f[6 + c].empty());
+      // Only scheme (a) has the Lyapunov constraints (16'), (23') to check.
+      const bool exists = c != kLyapunovViolations || f[0] == "hierarchical_dlmpc";
+      REQUIRE(f[6 + c].empty() == !exists);
     }
   }
   REQUIRE(rows == o.schemes.size());
@@ -296,21 +298,27 @@ TEST_CASE("Without Python/matplotlib the compare still finishes, prints the tabl
 TEST_CASE("scheme (a) stays within its stated bounds in the paper scenario") {
   // Bounds stated in docs/results.md ("Regression bounds of scheme (a)"): convergence no
   // earlier than the velocity box's straight-line limit (~11 s, AUV 1; docs/paper_gaps.md) and
-  // no later than 25 s; steady AUV-3 error below 5 mm (about two times the measured 1.9 mm
-  // offset); no force, velocity-box or state-box violation of the true state (the velocity
-  // layer's first-force box keeps the one-step velocity inside the box, docs/solver.md); every
-  // step's Lyapunov constraints (16'), (23') hold.
+  // no later than 13 s (measured 13.0 s); steady AUV-3 error at most 10 um (measured 7.9 um in
+  // double; the float build's rounding noise is larger); no force, velocity-box or state-box
+  // violation of the true state, at the control instants or between them (the velocity layer's
+  // first-force box keeps the one-step velocity inside the box, docs/solver.md); every step's
+  // Lyapunov constraints (16'), (23') hold.
   Scenario s = load_scenario(kPaper);
   s.scheme = "hierarchical_dlmpc";
   const RunLog log = run_sil(s);
   const Summary sum = summarize(log);
   INFO(format_summary(sum, "hierarchical_dlmpc"));
   REQUIRE(sum.convergence_time >= 11.0);
-  REQUIRE(sum.convergence_time <= 25.0);
-  REQUIRE(sum.tracked_mean_error <= 0.005);
+  REQUIRE(sum.convergence_time <= 13.0 + 1e-9);
+  REQUIRE(sum.tracked_mean_error <= (sizeof(auv::real_t) == 8 ? 10e-6 : 30e-6));
   REQUIRE(sum.force_violations == 0);
   REQUIRE(sum.velocity_violations == 0);
   REQUIRE(sum.state_violations == 0);
+  REQUIRE(sum.force_time_outside == 0);
+  REQUIRE(sum.velocity_time_outside == 0);
+  REQUIRE(sum.state_time_outside == 0);
+  REQUIRE(sum.lyapunov_checked == static_cast<long>(log.steps.size() * sum.vehicles));
+  REQUIRE(sum.lyapunov_violations == 0);
   const double tol = sizeof(auv::real_t) == 8 ? 1e-9 : 1e-4;
   for (const auto& row : log.steps) {
     for (const VehicleSample& v : row) {
@@ -321,4 +329,55 @@ TEST_CASE("scheme (a) stays within its stated bounds in the paper scenario") {
       REQUIRE(static_cast<double>(v.diag.v_v_rate_cmd) <= bv + tol * (1.0 + std::fabs(bv)));
     }
   }
+}
+
+TEST_CASE("plant-rate box metrics count the time outside between samples and the largest excess") {
+  RunLog log;
+  log.nu_max = (Vec5d() << 2, 1.2, 0.7, 0.1, 0.3).finished();
+  log.tau_max = Vec5d::Constant(500);
+  log.z_min = -200, log.z_max = 50, log.theta_max = 0.6;
+  log.plant_rate.step = 0.01;
+  // One control sample, inside every box: the 10 Hz counts see nothing.
+  VehicleSample inside;
+  inside.eta = Vec5d::Zero();
+  inside.nu = Vec5d::Zero();
+  inside.tau_cmd = inside.tau_applied = inside.tau_d_true = Vec5d::Zero();
+  inside.eta_ref = inside.eta_error = Vec5d::Zero();
+  inside.position_error = 0;
+  log.t = {0.0};
+  log.steps = {{inside}};
+  // Ten plant steps: surge 2.1 m/s in three (5 % over), pitch 0.65 rad in two, depth 51 m in one
+  // of those two, yaw moment 510 N m held in one.
+  for (int k = 0; k < 10; ++k) {
+    Vec5d eta = Vec5d::Zero(), nu = Vec5d::Zero(), tau = Vec5d::Zero();
+    if (k < 3) nu[0] = 2.1;
+    if (k == 4 || k == 5) eta[3] = -0.65;
+    if (k == 5) eta[2] = 51;
+    if (k == 7) tau[4] = 510;
+    nu[4] = -0.3;  // on the bound is inside
+    log.check_plant_step(eta, nu, tau);
+  }
+  const Summary s = summarize(log);
+  REQUIRE(s.velocity_violations == 0);
+  REQUIRE(s.state_violations == 0);
+  REQUIRE(s.force_violations == 0);
+  REQUIRE(s.velocity_time_outside == Approx(0.03));
+  REQUIRE(s.state_time_outside == Approx(0.02));
+  REQUIRE(s.force_time_outside == Approx(0.01));
+  REQUIRE(s.velocity_excess[0] == Approx(0.1));
+  REQUIRE(s.velocity_excess.tail<4>().isZero());
+  REQUIRE(s.velocity_excess_share == Approx(0.05));
+  REQUIRE(s.pitch_excess == Approx(0.05));
+  REQUIRE(s.depth_excess == Approx(1.0));
+  REQUIRE(s.force_excess == Approx(10.0));
+  // The figures survive the summary file the Monte Carlo merge reads back.
+  const fs::path dir = scratch("plant_rate");
+  const fs::path f = dir / "summary.json";
+  std::ofstream(f) << summary_json(s, "synthetic", "astasmc");
+  const SchemeRow r = read_summary_row(f.string());
+  REQUIRE(r.values[kVelocityTimeOutside] == Approx(0.03));
+  REQUIRE(r.values[kVelocityExcess] == Approx(5.0));
+  REQUIRE(r.values[kStateTimeOutside] == Approx(0.02));
+  REQUIRE(r.values[kForceTimeOutside] == Approx(0.01));
+  REQUIRE(std::isnan(r.values[kLyapunovViolations]));  // not scheme (a): nothing checked
 }
