@@ -75,8 +75,11 @@ TEST_CASE("the shipped paper scenario is Section 5.1 and Table 2") {
   REQUIRE(c.weights.q2 == real((Vec5d() << 1e2, 1e2, 1e2, 10, 10).finished()));
   REQUIRE(c.weights.r1 == real(Vec5d::Constant(1e-2)));
   REQUIRE(c.weights.r2 == real(Vec5d::Constant(1e-1)));
-  REQUIRE(s.hierarchical_weights.r1 == real((Vec5d() << 40, 40, 40, 100, 100).finished()));
-  REQUIRE(s.hierarchical_weights.q1 == c.weights.q1);  // not in [hierarchical_dlmpc]: [gains]'
+  // No [hierarchical_dlmpc] table: scheme (a) runs with the firmware's own weights.
+  const MpcWeights fw = hierarchical_dlmpc_weights();
+  REQUIRE(s.hierarchical_weights.r1 == fw.r1);
+  REQUIRE(s.hierarchical_weights.q1 == fw.q1);
+  REQUIRE(s.hierarchical_weights.q1 != c.weights.q1);
   REQUIRE(c.observer.alpha1 == static_cast<real_t>(0.75));
   REQUIRE(c.observer.beta1 == static_cast<real_t>(0.8));
   REQUIRE(c.observer.beta2 == static_cast<real_t>(0.7));

@@ -2,9 +2,15 @@
 // paper scenario's convergence, steady error, limits and Lyapunov constraints without a
 // [hierarchical_dlmpc] table, and a steady along-track offset that does not grow with the
 // disturbance.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <set>
 #include <string>
+#include <vector>
 
 #include "firmware/control/controller_config.hpp"
 #include "firmware/control/mpc/neighbour_targets.hpp"
@@ -148,6 +154,14 @@ TEST_CASE(
   }
   CHECK(fallbacks == 0);
   CHECK(lyapunov_misses == 0);
+  // The summary counts the same (step, vehicle) pairs: every one checked, none missed.
+  CHECK(sum.lyapunov_checked == static_cast<long>(log.steps.size() * log.steps[0].size()));
+  CHECK(sum.lyapunov_violations == 0);
+  // Between the 10 Hz samples too: no plant step outside the force, velocity or state box.
+  CHECK(log.plant_rate.step == s.plant_step);
+  CHECK(sum.force_time_outside == 0);
+  CHECK(sum.velocity_time_outside == 0);
+  CHECK(sum.state_time_outside == 0);
 }
 
 TEST_CASE("scheme (a): the steady along-track offset does not grow with the disturbance") {
@@ -202,4 +216,41 @@ TEST_CASE("force-limited velocity box: damping root, Munk cap, undamped axes, of
   // Linear damping only: v = share tau / d_l.
   free.linear_damping[0] = R(500);
   CHECK(std::fabs(force_limited_velocity(free, l, R(1), R(0))[0] - R(0.5)) <= tol);
+}
+
+TEST_CASE("scheme (a), firmware defaults: every shipped scenario converges inside the boxes") {
+  // Scenarios that carry a [hierarchical_dlmpc] table on purpose: paper_dlmpc.toml pins the
+  // weights the solver's recorded instances and benchmarks were made with, and
+  // paper_table2_weights.toml is the documented row of Table 2's weights, which do not converge
+  // on vehicle set A (docs/solver.md, "Weights"). Every other scenario must run without one.
+  const std::set<std::string> with_table = {"paper_dlmpc.toml", "paper_table2_weights.toml"};
+  // The harder sea's 250 N / 60 N m cannot hold the whole velocity box against its damping and
+  // Munk moments (docs/results.md): there the velocity box is left briefly, the state box never.
+  const std::set<std::string> velocity_box_left = {"harder_sea.toml"};
+  std::vector<std::string> files;
+  for (const auto& e : std::filesystem::directory_iterator(scenario(""))) {
+    if (e.path().extension() == ".toml") files.push_back(e.path().filename().string());
+  }
+  std::sort(files.begin(), files.end());
+  REQUIRE(files.size() >= 7);
+  for (const std::string& f : files) {
+    std::ifstream in(scenario(f.c_str()));
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const bool has_table = text.find("\n[hierarchical_dlmpc]") != std::string::npos;
+    INFO(f);
+    CHECK(has_table == (with_table.count(f) == 1));
+    if (has_table) continue;
+    sim::Scenario s = sim::load_scenario(scenario(f.c_str()));
+    s.scheme = "hierarchical_dlmpc";
+    s.duration = 60.0;  // every one converges in under 30 s; the rest shows it holds
+    const sim::RunLog log = sim::run_sil(s);
+    const sim::Summary sum = sim::summarize(log);
+    INFO(sim::format_summary(sum, f));
+    CHECK(sum.convergence_time > 0);
+    CHECK(sum.controller_faults == 0);
+    CHECK(sum.lyapunov_violations == 0);
+    CHECK(sum.force_time_outside == 0);
+    CHECK(sum.state_time_outside == 0);
+    if (velocity_box_left.count(f) == 0) CHECK(sum.velocity_time_outside == 0);
+  }
 }
