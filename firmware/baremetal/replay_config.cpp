@@ -8,12 +8,10 @@ Status replay_app_config(AppConfig* out) {
   AppConfig a;
   const Status s = paper_controller_config(0, &a.controller);
   if (s != Status::kOk) return s;
-  // Scheme (a) with the paper scenario's [hierarchical_dlmpc] weights (docs/solver.md,
+  // Scheme (a) with the firmware's weights for it, as the paper scenario runs it (docs/solver.md,
   // "Weights": Table 2's R1, R2, Q2 do not converge with vehicle set A).
   a.controller.scheme = Scheme::kHierarchicalDlmpc;
-  a.controller.weights.q2 = Vec5::Constant(R(1e2));
-  a.controller.weights.r1 = (Vec5() << R(40), R(40), R(40), R(100), R(100)).finished();
-  a.controller.weights.r2 = Vec5::Constant(R(2e-5));
+  a.controller.weights = hierarchical_dlmpc_weights();
   // The SIL's supervision timeouts (sim_host/can_sil app_config): 5 periods each.
   a.frame_mode = can::FrameMode::kFd;
   a.nav_timeout = 5 * a.controller.nav_period;
