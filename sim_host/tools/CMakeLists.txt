@@ -37,3 +37,5 @@ target_link_libraries(auv_bus_load PRIVATE auv_core CLI11::CLI11)
 target_compile_options(auv_bus_load PRIVATE -Wall -Wextra -Werror -Wshadow)
 add_test(NAME bus_load_table_up_to_date
   COMMAND auv_bus_load --check ${PROJECT_SOURCE_DIR}/docs/protocol.md)
+
+add_subdirectory(min_time)
