@@ -778,7 +778,8 @@ TEST_CASE("the status message packed from integers equals the catalogue's signal
       s->max_us = static_cast<std::uint32_t>(pick(hi));
       s->mean_us = static_cast<std::uint32_t>(pick(hi));
     }
-    const double v[19] = {static_cast<double>(m.stamp),
+    m.neighbours_lost = static_cast<std::uint8_t>(pick(255));
+    const double v[20] = {static_cast<double>(m.stamp),
                           static_cast<double>(m.mode),
                           static_cast<double>(m.scheme),
                           static_cast<double>(m.ctrl_status),
@@ -796,7 +797,8 @@ TEST_CASE("the status message packed from integers equals the catalogue's signal
                           stage(m.control.mean_us),
                           stage(m.publish.min_us),
                           stage(m.publish.max_us),
-                          stage(m.publish.mean_us)};
+                          stage(m.publish.mean_us),
+                          static_cast<double>(m.neighbours_lost)};
     std::uint8_t want[64] = {};
     for (std::uint8_t i = 0; i < d.signal_count; ++i) {
       REQUIRE(encode_signal(d.signals[i], v[i], want, d.fixed_bytes));
