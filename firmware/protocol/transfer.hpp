@@ -97,8 +97,10 @@ struct DropCounters {
 // the reassembly buffer such a transfer needs (payload, CRC, one frame of padding).
 constexpr std::size_t max_fixed_payload_bytes() {
   std::size_t m = 0;
+  // "No group" is tested by its count: GCC does not fold a pointer comparison with nullptr in a
+  // constant expression under the sanitizers.
   for (const MessageDef& d : kCatalogue) {
-    if (d.group == nullptr && d.fixed_bytes > m) m = d.fixed_bytes;
+    if (d.group_count == 0 && d.fixed_bytes > m) m = d.fixed_bytes;
   }
   return m;
 }
