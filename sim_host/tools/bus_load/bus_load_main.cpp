@@ -73,6 +73,7 @@ Messages messages(FrameMode mode, std::size_t samples) {
   auv::TrajectoryBroadcast tr;
   tr.length = static_cast<std::uint8_t>(samples);
   tr.period = 100000;
+  for (auto& e : tr.eta) e.setZero();  // Eigen's default constructor leaves them unset
   m.trajectory =
       encode(mode, [&](Encoder& e, CanFrame* f, std::size_t max) { return e.encode(tr, f, max); });
   const auv::ForceCommand fc;
