@@ -198,7 +198,8 @@ void VehicleApp::apply(const can::Decoded& m, time_us now) {
 // A new virtual-leader helix: validated before use; a refused one is counted and the last good
 // reference stays in force (the controller is not touched).
 void VehicleApp::apply_leader_reference(const HelixParams& helix) {
-  if (std::memcmp(&helix, &config_.controller.reference, sizeof(HelixParams)) == 0) {
+  const ReferencePath& now = config_.controller.reference;
+  if (now.kind == PathKind::kHelix && std::memcmp(&helix, &now.helix, sizeof(HelixParams)) == 0) {
     return;  // unchanged (it is repeated periodically): do not reset the controller
   }
   if (validate(helix) != Status::kOk) {
@@ -206,7 +207,7 @@ void VehicleApp::apply_leader_reference(const HelixParams& helix) {
     return;
   }
   ControllerConfig c = config_.controller;
-  c.reference = helix;
+  c.reference = helix_path(helix);
   if (primary_.configure(c) == Status::kOk) {
     config_.controller = c;
   } else {

@@ -277,7 +277,7 @@ const Field kFields[] = {
      [](Reader& r, const TomlValue& v) { return r.seconds(v, 60.0, &r.cfg.app.recovery_hold); }},
     // [reference]: the helix (27)
     {"reference", "radius",
-     [](Reader& r, const TomlValue& v) { return r.positive(v, &ctl(r).reference.radius); }},
+     [](Reader& r, const TomlValue& v) { return r.positive(v, &ctl(r).reference.helix.radius); }},
     {"reference", "period",
      [](Reader& r, const TomlValue& v) {
        if (r.rate_line != 0) {
@@ -287,7 +287,7 @@ const Field kFields[] = {
        }
        real_t period = 0;
        if (!r.positive(v, &period)) return false;
-       ctl(r).reference.angular_rate = static_cast<real_t>(2.0 * kPi / static_cast<double>(period));
+       ctl(r).reference.helix.angular_rate = static_cast<real_t>(2.0 * kPi / static_cast<double>(period));
        r.rate_line = r.line;
        return true;
      }},
@@ -303,12 +303,12 @@ const Field kFields[] = {
        double w = 0;
        if (!r.number(v, &w)) return false;
        if (!(w != 0)) return r.fail("expected a non-zero angular rate (rad/s), got %g", w);
-       ctl(r).reference.angular_rate = static_cast<real_t>(w);
+       ctl(r).reference.helix.angular_rate = static_cast<real_t>(w);
        r.rate_line = r.line;
        return true;
      }},
     {"reference", "climb_rate",
-     [](Reader& r, const TomlValue& v) { return r.real(v, &ctl(r).reference.climb_rate); }},
+     [](Reader& r, const TomlValue& v) { return r.real(v, &ctl(r).reference.helix.climb_rate); }},
     {"reference", "centre",
      [](Reader& r, const TomlValue& v) {
        if (v.kind != TomlKind::kArray || v.count != 2) {
@@ -317,11 +317,11 @@ const Field kFields[] = {
        if (!std::isfinite(v.numbers[0]) || !std::isfinite(v.numbers[1])) {
          return r.fail("expected finite numbers");
        }
-       ctl(r).reference.x_centre = static_cast<real_t>(v.numbers[0]);
-       ctl(r).reference.y_centre = static_cast<real_t>(v.numbers[1]);
+       ctl(r).reference.helix.x_centre = static_cast<real_t>(v.numbers[0]);
+       ctl(r).reference.helix.y_centre = static_cast<real_t>(v.numbers[1]);
        return true;
      }},
-    {"reference", "z0", [](Reader& r, const TomlValue& v) { return r.real(v, &ctl(r).reference.z0); }},
+    {"reference", "z0", [](Reader& r, const TomlValue& v) { return r.real(v, &ctl(r).reference.helix.z0); }},
     // [formation]
     {"formation", "offsets",
      [](Reader& r, const TomlValue& v) {

@@ -66,6 +66,18 @@ ObserverSettings observer_settings(const ControllerConfig& c) {
   return o;
 }
 
+PathLimits path_limits(const Limits& l) {
+  PathLimits p;
+  p.speed_max = kPathBoxShare * l.nu_max[kU];
+  p.yaw_rate_max = kPathBoxShare * l.nu_max[kR];
+  p.pitch_rate_max = kPathBoxShare * l.nu_max[kQ];
+  p.pitch_max = kPathBoxShare * l.theta_max;
+  p.accel_max = kPathAccelMax;
+  p.z_min = l.z_min;
+  p.z_max = l.z_max;
+  return p;
+}
+
 Status validate(const ControllerConfig& c) {
   if (validate(c.nominal) != Status::kOk) return Status::kInvalidArgument;
   if (!positive(c.gains.kp) || !positive(c.gains.kv) || !positive(c.gains.lambda1) ||

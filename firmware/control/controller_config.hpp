@@ -12,7 +12,7 @@
 #include "firmware/model/vehicle_params.hpp"
 #include "firmware/msg/messages.hpp"
 #include "firmware/observer/observer_settings.hpp"
-#include "firmware/reference/helix.hpp"
+#include "firmware/reference/path.hpp"
 
 namespace auv {
 
@@ -100,7 +100,7 @@ struct ControllerConfig {
   std::uint8_t vehicle_index = 0;  // 0-based
   Scheme scheme = Scheme::kBackstepping;
   VehicleParams nominal{};     // M*, C*, D* come from here
-  HelixParams reference{};     // the virtual leader's trajectory (27)
+  ReferencePath reference{};   // the virtual leader's path: helix (27) or route
   Vec5 offset = Vec5::Zero();  // d_ir
   NeighbourSet neighbours{};
   BacksteppingGains gains{};
@@ -120,6 +120,14 @@ struct ControllerConfig {
 // The observer's settings as configured (gains, kind, nav period). check() of the result says
 // which observer gain check a configuration fails.
 ObserverSettings observer_settings(const ControllerConfig& c);
+
+// Share of the velocity box a reference path may use (the rest is left to the formation and
+// disturbance corrections) and the along-path acceleration a time law may ask for.
+inline constexpr real_t kPathBoxShare = R(0.8);
+inline constexpr real_t kPathAccelMax = R(0.2);  // m/s^2
+
+// What a reference path must stay inside, from the controller's limits.
+PathLimits path_limits(const Limits& l);
 
 // Checks ranges that every scheme relies on (positive gains and limits, horizon, periods).
 Status validate(const ControllerConfig& c);

@@ -2,13 +2,15 @@
 
 #include "firmware/control/backstepping.hpp"
 #include "firmware/core/math.hpp"
-#include "firmware/reference/helix.hpp"
+#include "firmware/reference/path.hpp"
 
 namespace auv {
 
 #if !defined(AUV_REAL_FLOAT)
-// Static memory of one vehicle's controller, all solver workspaces included.
-static_assert(sizeof(FormationController) <= 64 * 1024, "controller exceeds 64 KiB");
+// Static memory of one vehicle's controller, all solver workspaces included: 64 KiB, plus the
+// reference route's segment table (kMaxPathSegments segments) that its configuration carries.
+static_assert(sizeof(FormationController) <= 64 * 1024 + sizeof(RoutePath),
+              "controller exceeds 64 KiB plus its route table");
 #endif
 
 namespace {
@@ -26,7 +28,9 @@ Status FormationController::configure(const ControllerConfig& config) {
   if (s != Status::kOk) return s;
   if (!scheme_compiled(config.scheme)) return Status::kUnsupported;
   // A reference the laws cannot differentiate (0/0 in the tangent angles) is refused here.
-  if (validate(config.reference) != Status::kOk) return Status::kInvalidArgument;
+  if (validate(config.reference, path_limits(config.limits)) != PathStatus::kOk) {
+    return Status::kInvalidArgument;
+  }
   // The DLMPCs' memory is sized at compile time for the default horizon.
   if ((config.scheme == Scheme::kHierarchicalDlmpc ||
        config.scheme == Scheme::kConventionalDlmpc) &&
@@ -161,7 +165,7 @@ void FormationController::fill_common_diagnostics(Scheme scheme, bool uses_estim
 // diagnostics; step() / step_fallback() add the common ones.
 Status FormationController::step_backstepping(time_us t, const DisturbanceObserver& obs,
                                               ControlOutput* out) {
-  const ReferenceSample ref = helix_reference(config_.reference, seconds(t));
+  const ReferenceSample ref = reference_at(config_.reference, seconds(t));
   const Vec5 eta_ir = ref.eta + config_.offset;
   const Vec5& eta = nav_.eta;
   const Vec5& nu = nav_.nu;
@@ -199,7 +203,7 @@ Status FormationController::step_backstepping(time_us t, const DisturbanceObserv
 // Scheme (c). Neighbours' states come from their last broadcasts (one control step old): the
 // broadcast sample nearest to t and its forward difference (see neighbour_state()).
 Status FormationController::step_astasmc(time_us t, ControlOutput* out) {
-  const ReferenceSample ref = helix_reference(config_.reference, seconds(t));
+  const ReferenceSample ref = reference_at(config_.reference, seconds(t));
   std::array<NeighbourState, kMaxNeighbours> nb{};
   for (std::uint8_t k = 0; k < config_.neighbours.count; ++k) {
     if (have_neighbour_plan_[k]) nb[k] = neighbour_state(neighbour_plan_[k], t);

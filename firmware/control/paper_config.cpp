@@ -43,7 +43,7 @@ Status paper_controller_config(std::uint8_t index, ControllerConfig* out) {
   c.vehicle_index = index;
   c.scheme = Scheme::kBackstepping;
   c.nominal = vehicle_params_set_a();
-  c.reference = helix_params_paper();
+  c.reference = helix_path(helix_params_paper());
   c.offset = offset(index);
 
   FormationGraph g;

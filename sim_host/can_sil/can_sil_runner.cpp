@@ -175,13 +175,16 @@ class CanTransport final : public Transport {
     }
   }
 
-  void start(const HelixParams& reference) override {
+  void start(const ReferencePath& reference) override {
     // Multi-process start-up: every firmware announces itself with a status frame; then the
     // leader reference goes out (which also ends the announcements) and the run starts clean.
     if (kExternal && opt_.wait_for_hello) wait_for_hello();
-    LeaderReference lr;
-    lr.helix = reference;
-    send_all(enc_.encode(lr, frames_.data(), frames_.size()));
+    // A route is part of each vehicle's configuration; only a helix has a broadcast message.
+    if (reference.kind == PathKind::kHelix) {
+      LeaderReference lr;
+      lr.helix = reference.helix;
+      send_all(enc_.encode(lr, frames_.data(), frames_.size()));
+    }
     if (kExternal) {  // let announcements in flight arrive and be discarded
       const std::uint64_t until = mono_us() + 200000;
       can::CanFrame f;

@@ -17,6 +17,10 @@ HelixParams helix_params(const Scenario& s) {
   return ref;
 }
 
+ReferencePath reference_path(const Scenario& s) {
+  return s.mission.has_path ? s.mission.path : helix_path(helix_params(s));
+}
+
 PlantSpec plant_spec(const Scenario& s, std::size_t i) {
   Rng rng(sub_seed(s.seed, 1, i));
   auto perturb = [&](const Vec5d& nominal, const Vec5d& scale) {

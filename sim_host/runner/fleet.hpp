@@ -6,7 +6,7 @@
 #include <cstddef>
 #include <vector>
 
-#include "firmware/reference/helix.hpp"
+#include "firmware/reference/path.hpp"
 #include "sim_host/plant/plant.hpp"
 #include "sim_host/runner/rng.hpp"
 #include "sim_host/runner/run_log.hpp"
@@ -16,6 +16,8 @@ namespace auv::sim {
 
 // The scenario's reference helix in the firmware's scalar type (what the leader broadcasts).
 HelixParams helix_params(const Scenario& s);
+// The scenario's reference path: its [path] route if it has one, else the helix.
+ReferencePath reference_path(const Scenario& s);
 
 // The true plant of vehicle i (nominal scaled by the plant factors and the seeded random
 // uncertainty).

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "firmware/reference/helix.hpp"
+#include "firmware/reference/path.hpp"
 #include "sim_host/runner/fleet.hpp"
 
 namespace auv::sim {
@@ -54,7 +54,7 @@ RunLog run_fleet(const Scenario& s, Transport& transport, const LoopOptions& opt
   const std::uint64_t nav_every = ticks(s.nav_period, s.plant_step);
   const std::uint64_t ctrl_every = ticks(s.control_period, s.plant_step);
   const std::uint64_t total = ticks(s.duration, s.plant_step);
-  const HelixParams ref = helix_params(s);
+  const ReferencePath ref = reference_path(s);
 
   RunLog log;
   log.nu_max = s.nu_max;
@@ -93,7 +93,7 @@ RunLog run_fleet(const Scenario& s, Transport& transport, const LoopOptions& opt
       std::fill(outcome.begin(), outcome.end(), StepOutcome{});
       transport.control_step(t_us, &outcome);
       std::vector<VehicleSample> row(n);
-      const ReferenceSample r = helix_reference(ref, static_cast<real_t>(t));
+      const ReferenceSample r = reference_at(ref, static_cast<real_t>(t));
       for (std::size_t i = 0; i < n; ++i) {
         tau_hold[i] = faults.thrust(i, t, outcome[i].tau_cmd);
         row[i] = fleet.sample(i, t, r, outcome[i].tau_cmd, tau_hold[i], outcome[i].diag);

@@ -45,7 +45,7 @@ class Transport {
   // and duplicates the same broadcasts. Navigation, command and thruster faults are the loop's.
   void set_faults(FaultPlan* faults) { faults_ = faults; }
   // Before the first tick: the start-up exchange (e.g. the leader's reference over CAN).
-  virtual void start(const HelixParams& reference) = 0;
+  virtual void start(const ReferencePath& reference) = 0;
   // At the start of every plant tick, before the navigation samples.
   virtual void tick(std::uint64_t /*k*/, time_us /*t*/) {}
   virtual void deliver_nav(std::size_t vehicle, const NavSolution& nav) = 0;

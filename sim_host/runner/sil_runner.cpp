@@ -31,7 +31,7 @@ ControllerConfig controller_config(const Scenario& s, std::size_t i) {
   c.nominal.rigid_mass = static_cast<real_t>(s.rigid_mass);
   c.nominal.z_g = static_cast<real_t>(s.z_g);
   c.nominal.z_b = static_cast<real_t>(s.z_b);
-  c.reference = helix_params(s);
+  c.reference = reference_path(s);
   c.offset = to_real(s.vehicles[i].offset);
 
   FormationGraph g;
@@ -77,7 +77,7 @@ class InProcessTransport final : public Transport {
     }
   }
 
-  void start(const HelixParams&) override {}  // the reference is part of the configuration
+  void start(const ReferencePath&) override {}  // the reference is part of the configuration
   void deliver_nav(std::size_t i, const NavSolution& nav) override { controllers_[i].on_nav(nav); }
 
   void control_step(time_us t, std::vector<StepOutcome>* out) override {

@@ -369,7 +369,7 @@ Scenario load_scenario(const std::string& path) {
     }
     t.finish();
   }
-  {
+  if (!r.has("path") || r.has("reference")) {  // [path] replaces the helix
     Reader t = r.sub("reference");
     s.helix_radius = t.positive("radius");
     s.helix_rate = 2.0 * M_PI / t.positive("period");
@@ -536,6 +536,18 @@ Scenario load_scenario(const std::string& path) {
     }
   }
   if (r.has("faults")) s.faults = read_faults(path, r.node("faults"), s.vehicles.size());
+  // The mission tables (sim_host/scenario/mission.cpp), checked against [limits].
+  for (const char* key : {"path", "formation_transition", "formation_change"}) {
+    if (r.has(key)) (void)r.node(key);
+  }
+  {
+    Limits lim;
+    lim.nu_max = to_real(s.nu_max);
+    lim.theta_max = static_cast<real_t>(s.theta_max);
+    lim.z_min = static_cast<real_t>(s.z_min);
+    lim.z_max = static_cast<real_t>(s.z_max);
+    read_mission(path, root, path_limits(lim), s.vehicles.size(), &s.mission);
+  }
   r.finish();
   validate_scenario(s);
   return s;

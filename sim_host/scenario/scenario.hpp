@@ -13,6 +13,7 @@
 #include "sim_host/faults/fault_spec.hpp"
 #include "sim_host/plant/current.hpp"
 #include "sim_host/plant/disturbance.hpp"
+#include "sim_host/scenario/mission.hpp"
 
 namespace auv::sim {
 
@@ -74,6 +75,9 @@ struct Scenario {
   // Scheme (a)'s own MPC weights ([hierarchical_dlmpc]; default: the firmware's,
   // hierarchical_dlmpc_weights(); Table 2's do not converge with vehicle set A, docs/solver.md).
   MpcWeights hierarchical_weights{};
+
+  // [path] and formation changes (mission.hpp); no [path]: the helix of [reference].
+  MissionSpec mission;
 
   std::vector<VehicleSpec> vehicles;
   std::vector<std::vector<double>> adjacency;  // a_ij: i receives from j

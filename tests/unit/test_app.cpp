@@ -280,7 +280,7 @@ TEST_CASE("app: a leader reference the laws cannot use is refused; the last good
   Bench ref(sim::app_config(s, 1, can::FrameMode::kFd));
   REQUIRE(b.period().mode == VehicleMode::kRun);
   REQUIRE(ref.period().mode == VehicleMode::kRun);
-  const HelixParams good = b.app.config().controller.reference;
+  const HelixParams good = b.app.config().controller.reference.helix;
   for (int bad = 0; bad < 2; ++bad) {
     LeaderReference lr;
     lr.helix = good;
@@ -288,7 +288,7 @@ TEST_CASE("app: a leader reference the laws cannot use is refused; the last good
     if (bad == 1) lr.helix.radius = R(0);
     b.send(lr);
     REQUIRE(b.app.counters().references_rejected == static_cast<std::uint32_t>(bad + 1));
-    REQUIRE(std::memcmp(&b.app.config().controller.reference, &good, sizeof(HelixParams)) == 0);
+    REQUIRE(std::memcmp(&b.app.config().controller.reference.helix, &good, sizeof(HelixParams)) == 0);
     REQUIRE(b.period().mode == VehicleMode::kRun);
     REQUIRE(ref.period().mode == VehicleMode::kRun);
     REQUIRE(all_finite(b.last_force()));

@@ -174,7 +174,7 @@ TEST_CASE("bounded Lyapunov constraints are feasible at start-up and make V decr
   sim::Scenario s = sim::load_scenario(test::scenario_path("paper_dlmpc.toml"));
   const ControllerConfig c = sim::controller_config(s, 0);
   const Vec5 eta = s.vehicles[0].eta0.cast<real_t>();
-  const ReferenceSample r = helix_reference(c.reference, 0);
+  const ReferenceSample r = reference_at(c.reference, 0);
   const Vec5 e = pose_error(eta, Vec5(r.eta + c.offset));
   const Vec5 l1e = c.gains.lambda1.cwiseProduct(e);
   const Vec5 a = kinematics_J(eta).transpose() * l1e;

@@ -38,8 +38,8 @@ TEST_CASE("paper_controller_config matches sim_host/scenarios/paper.toml") {
     REQUIRE(a.control_period == b.control_period);
     REQUIRE(a.nav_period == b.nav_period);
     REQUIRE(a.horizon == b.horizon);
-    REQUIRE(static_cast<double>(a.reference.angular_rate) ==
-            Approx(static_cast<double>(b.reference.angular_rate)));
+    REQUIRE(static_cast<double>(a.reference.helix.angular_rate) ==
+            Approx(static_cast<double>(b.reference.helix.angular_rate)));
   }
   ControllerConfig c;
   REQUIRE(paper_controller_config(4, &c) == Status::kInvalidArgument);

@@ -43,11 +43,11 @@ void require_same_controller(const ControllerConfig& a, const ControllerConfig& 
   REQUIRE(a.nominal.rigid_mass == b.nominal.rigid_mass);
   REQUIRE(a.nominal.z_g == b.nominal.z_g);
   REQUIRE(a.nominal.z_b == b.nominal.z_b);
-  REQUIRE(a.reference.radius == b.reference.radius);
-  REQUIRE(a.reference.angular_rate ==
-          Approx(b.reference.angular_rate).epsilon(4 * std::numeric_limits<real_t>::epsilon()));
-  REQUIRE(a.reference.climb_rate == b.reference.climb_rate);
-  REQUIRE(a.reference.z0 == b.reference.z0);
+  REQUIRE(a.reference.helix.radius == b.reference.helix.radius);
+  REQUIRE(a.reference.helix.angular_rate ==
+          Approx(b.reference.helix.angular_rate).epsilon(4 * std::numeric_limits<real_t>::epsilon()));
+  REQUIRE(a.reference.helix.climb_rate == b.reference.helix.climb_rate);
+  REQUIRE(a.reference.helix.z0 == b.reference.helix.z0);
   require_equal(a.offset, b.offset);
   REQUIRE(a.neighbours.count == b.neighbours.count);
   for (std::size_t k = 0; k < a.neighbours.count; ++k) {

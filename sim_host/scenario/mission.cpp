@@ -1,0 +1,222 @@
+#include "sim_host/scenario/mission.hpp"
+
+#include <cmath>
+#include <set>
+#include <sstream>
+
+#include "sim_host/scenario/scenario.hpp"
+
+namespace auv::sim {
+namespace {
+
+// The few reads the mission tables need, each naming its full field in errors; finish()
+// refuses keys nobody read.
+class MissionReader {
+ public:
+  MissionReader(const std::string& file, const toml::table& t, std::string prefix)
+      : file_(file), t_(t), prefix_(std::move(prefix)) {}
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
+    throw ScenarioError(file_ + ": field '" + path(key) + "': " + what);
+  }
+  std::string path(const std::string& key) const {
+    return key.empty() ? prefix_ : prefix_ + "." + key;
+  }
+  bool has(const std::string& key) const { return t_.contains(key); }
+  const toml::node& node(const std::string& key) {
+    used_.insert(key);
+    const toml::node* n = t_.get(key);
+    if (n == nullptr) fail(key, "missing (required)");
+    return *n;
+  }
+  double number(const std::string& key) {
+    const double v = as_number(node(key), key, "");
+    return v;
+  }
+  double number_or(const std::string& key, double d) { return has(key) ? number(key) : d; }
+  double positive(const std::string& key) {
+    const double v = number(key);
+    if (!(v > 0)) fail(key, "expected a positive number, got " + fmt(v));
+    return v;
+  }
+  std::string string(const std::string& key) {
+    const toml::node& n = node(key);
+    auto v = n.value_exact<std::string>();
+    if (!v) fail(key, "expected a string");
+    return *v;
+  }
+  // An array of arrays of `width` numbers.
+  std::vector<std::vector<double>> rows(const std::string& key, std::size_t width) {
+    const toml::array* a = node(key).as_array();
+    if (a == nullptr) fail(key, "expected an array of [" + std::to_string(width) + " numbers]");
+    std::vector<std::vector<double>> out;
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const toml::array* row = a->get(i)->as_array();
+      const std::string where = "element " + std::to_string(i) + ": ";
+      if (row == nullptr || row->size() != width) {
+        fail(key, where + "expected an array of " + std::to_string(width) + " numbers");
+      }
+      std::vector<double> r;
+      for (std::size_t j = 0; j < width; ++j) r.push_back(as_number(*row->get(j), key, where));
+      out.push_back(r);
+    }
+    return out;
+  }
+  std::vector<double> numbers(const std::string& key, std::size_t count) {
+    const toml::array* a = node(key).as_array();
+    if (a == nullptr || a->size() != count) {
+      fail(key, "expected an array of " + std::to_string(count) + " numbers");
+    }
+    std::vector<double> out;
+    for (std::size_t j = 0; j < count; ++j) out.push_back(as_number(*a->get(j), key, ""));
+    return out;
+  }
+  MissionReader sub(const std::string& key) {
+    const toml::table* t = node(key).as_table();
+    if (t == nullptr) fail(key, "expected a table");
+    return MissionReader(file_, *t, path(key));
+  }
+  void finish() const {
+    for (auto&& [k, v] : t_) {
+      const std::string key(k.str());
+      if (used_.count(key) == 0) fail(key, "unknown field (misspelt, or not valid here)");
+    }
+  }
+  static std::string fmt(double v) {
+    std::ostringstream o;
+    o << v;
+    return o.str();
+  }
+
+ private:
+  double as_number(const toml::node& n, const std::string& key, const std::string& where) const {
+    if (auto v = n.value_exact<double>()) {
+      if (!std::isfinite(*v)) fail(key, where + "expected a finite number");
+      return *v;
+    }
+    if (auto v = n.value_exact<int64_t>()) return static_cast<double>(*v);
+    fail(key, where + "expected a number");
+  }
+  std::string file_;
+  const toml::table& t_;
+  std::string prefix_;
+  std::set<std::string> used_;
+};
+
+constexpr double kDeg = M_PI / 180.0;
+
+void read_time_law(MissionReader t, const PathLimits& lim, TimeLaw* law) {
+  law->cruise_speed = static_cast<real_t>(t.positive("cruise_speed"));
+  if (static_cast<double>(law->cruise_speed) > static_cast<double>(lim.speed_max)) {
+    t.fail("cruise_speed", "expected at most " + MissionReader::fmt(lim.speed_max) +
+                               " m/s (the share of limits.velocity[0] a path may use), got " +
+                               MissionReader::fmt(law->cruise_speed));
+  }
+  law->start_speed = static_cast<real_t>(t.number_or("start_speed", law->cruise_speed));
+  law->ramp_time = static_cast<real_t>(t.number_or("ramp_time", 0.0));
+  t.finish();
+}
+
+void read_depth(MissionReader& t, DepthProfile* d) {
+  const toml::node& n = t.node("depth");
+  if (n.is_array()) {
+    const auto knots = t.rows("depth", 2);
+    if (knots.empty() || knots.size() > kMaxDepthKnots) {
+      t.fail("depth", "expected 1 to " + std::to_string(kMaxDepthKnots) + " [s, z] knots");
+    }
+    d->count = static_cast<std::uint8_t>(knots.size());
+    for (std::size_t i = 0; i < knots.size(); ++i) {
+      d->s[i] = static_cast<real_t>(knots[i][0]);
+      d->z[i] = static_cast<real_t>(knots[i][1]);
+    }
+  } else {
+    d->count = 1;
+    d->s[0] = R(0);
+    d->z[0] = static_cast<real_t>(t.number("depth"));
+  }
+}
+
+// Which field a path refusal is about, so the message names it.
+std::string field_of(PathStatus s) {
+  switch (s) {
+    case PathStatus::kSpeedAboveBox:
+    case PathStatus::kSpeedTooLow:
+    case PathStatus::kAccelerationAboveLimit:
+      return "time_law";
+    case PathStatus::kTurnRateAboveBox:
+    case PathStatus::kLegTooShort:
+    case PathStatus::kBadTurnGeometry:
+      return "turn_radius";
+    case PathStatus::kBadDepthProfile:
+    case PathStatus::kDepthOutsideBox:
+    case PathStatus::kClimbAboveBox:
+      return "depth";
+    default:
+      return "waypoints";
+  }
+}
+
+void read_path(MissionReader t, const PathLimits& lim, MissionSpec* m) {
+  m->has_path = true;
+  m->path_type = t.string("type");
+  RouteSpec& r = m->route;
+  if (m->path_type == "line") {
+    const auto ends = t.rows("waypoints", 2);
+    if (ends.size() != 2) t.fail("waypoints", "a line has exactly 2 waypoints [x, y]");
+  }
+  if (m->path_type == "line" || m->path_type == "waypoints") {
+    const auto wp = t.rows("waypoints", 2);
+    if (wp.size() < 2 || wp.size() > kMaxWaypoints) {
+      t.fail("waypoints", "expected 2 to " + std::to_string(kMaxWaypoints) +
+                              " waypoints [x, y], got " + std::to_string(wp.size()));
+    }
+    r.count = static_cast<std::uint8_t>(wp.size());
+    for (std::size_t i = 0; i < wp.size(); ++i) {
+      r.x[i] = static_cast<real_t>(wp[i][0]);
+      r.y[i] = static_cast<real_t>(wp[i][1]);
+    }
+  } else if (m->path_type == "lawnmower") {
+    LawnmowerSpec l;
+    const std::vector<double> o = t.numbers("origin", 2);
+    l.x0 = static_cast<real_t>(o[0]);
+    l.y0 = static_cast<real_t>(o[1]);
+    l.heading = static_cast<real_t>(t.number_or("heading", 0.0) * kDeg);
+    l.line_length = static_cast<real_t>(t.positive("line_length"));
+    l.line_spacing = static_cast<real_t>(t.positive("line_spacing"));
+    const double lines = t.number("lines");
+    if (!(lines >= 1 && lines <= kMaxWaypoints / 2 && lines == std::floor(lines))) {
+      t.fail("lines", "expected a whole number in [1, " + std::to_string(kMaxWaypoints / 2) +
+                          "], got " + MissionReader::fmt(lines));
+    }
+    l.line_count = static_cast<std::uint8_t>(lines);
+    const std::string turn = t.has("first_turn") ? t.string("first_turn") : "left";
+    if (turn != "left" && turn != "right") {
+      t.fail("first_turn", "expected \"left\" or \"right\", got \"" + turn + "\"");
+    }
+    l.turn_left = turn == "left";
+    const PathStatus ls = lawnmower_waypoints(l, &r);
+    if (ls != PathStatus::kOk) t.fail("lines", std::string("survey refused: ") + to_string(ls));
+  } else {
+    t.fail("type", "expected \"line\", \"waypoints\" or \"lawnmower\", got \"" + m->path_type +
+                       "\"");
+  }
+  r.turn_radius = static_cast<real_t>(t.number_or("turn_radius", r.turn_radius));
+  r.ramp_length = static_cast<real_t>(t.number_or("ramp_length", r.ramp_length));
+  read_time_law(t.sub("time_law"), lim, &r.law);
+  read_depth(t, &r.depth);
+  t.finish();
+  const PathStatus st = build_route(r, lim, &m->path);
+  if (st != PathStatus::kOk) t.fail(field_of(st), std::string("path refused: ") + to_string(st));
+}
+
+}  // namespace
+
+void read_mission(const std::string& file, const toml::table& root, const PathLimits& lim,
+                  std::size_t vehicles, MissionSpec* m) {
+  (void)vehicles;
+  if (root.contains("path")) {
+    MissionReader top(file, root, "");
+    read_path(top.sub("path"), lim, m);
+  }
+}
+
+}  // namespace auv::sim
