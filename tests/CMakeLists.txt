@@ -16,6 +16,7 @@ target_link_options(auv_no_heap INTERFACE
 set(AUV_TEST_LIBS_test_angles auv_core)
 set(AUV_TEST_LIBS_test_model auv_core)
 set(AUV_TEST_LIBS_test_reference auv_core)
+set(AUV_TEST_LIBS_test_path auv_core)
 set(AUV_TEST_LIBS_test_virtual_laws auv_core)
 set(AUV_TEST_LIBS_test_hal auv_hal_linux auv_canhub_server)
 set(AUV_TEST_LIBS_test_protocol auv_dbc)

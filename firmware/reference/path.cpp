@@ -52,9 +52,9 @@ LocalCurve curve(const PathSegment& g, real_t w) {
   return c;
 }
 
-// Position on segment g at local arc length w: closed form for lines and arcs, 5-point
-// Gauss-Legendre of (cos psi, sin psi) on ramps (psi is a degree-6 polynomial in w there and
-// turns by at most |k| L / 2, so the rule's error is far below the float resolution).
+// Position on segment g at local arc length w: closed form for lines and arcs, Gauss-Legendre
+// quadrature of (cos psi, sin psi) on ramps (psi is a degree-6 polynomial in w there and turns
+// by at most |k| L / 2).
 void position(const PathSegment& g, real_t w, real_t* x, real_t* y) {
   if (g.k0 == g.k1) {
     if (g.k0 == R(0)) {
@@ -72,19 +72,26 @@ void position(const PathSegment& g, real_t w, real_t* x, real_t* y) {
   static constexpr real_t weight[5] = {R(0.2369268850561891), R(0.4786286704993665),
                                        R(0.5688888888888889), R(0.4786286704993665),
                                        R(0.2369268850561891)};
+  // Four panels of 5-point Gauss-Legendre: the rule's error falls as (panel turn)^10, so with
+  // the turn split in four it is far below the float resolution (one panel: ~1e-6 m/s in the
+  // derivative of a 0.4 rad ramp, more than central differences of the test resolve).
+  constexpr int kPanels = 4;
+  const real_t hw = R(0.5) * w / static_cast<real_t>(kPanels);  // half width of a panel
   real_t sx = R(0), sy = R(0);
-  for (int i = 0; i < 5; ++i) {
-    const real_t psi = curve(g, R(0.5) * w * (node[i] + R(1))).psi;
-    sx += weight[i] * std::cos(psi);
-    sy += weight[i] * std::sin(psi);
+  for (int k = 0; k < kPanels; ++k) {
+    const real_t mid = hw * static_cast<real_t>(2 * k + 1);
+    for (int i = 0; i < 5; ++i) {
+      const real_t psi = curve(g, mid + hw * node[i]).psi;
+      sx += weight[i] * std::cos(psi);
+      sy += weight[i] * std::sin(psi);
+    }
   }
-  *x = g.x0 + R(0.5) * w * sx;
-  *y = g.y0 + R(0.5) * w * sy;
+  *x = g.x0 + hw * sx;
+  *y = g.y0 + hw * sy;
 }
 
 // Appends a segment ending where the previous one ends.
-bool append(RoutePath* r, real_t length, real_t k0, real_t k1, real_t x0, real_t y0,
-            real_t psi0) {
+bool append(RoutePath* r, real_t length, real_t k0, real_t k1, real_t x0, real_t y0, real_t psi0) {
   if (r->count >= kMaxPathSegments) return false;
   PathSegment& g = r->segment[r->count];
   g.s0 = r->length;
@@ -149,8 +156,7 @@ PathStatus check_law(const TimeLaw& law, const PathLimits& lim) {
     return PathStatus::kSpeedAboveBox;
   }
   if (law.ramp_time > R(0) &&
-      kSmoothDMax * std::fabs(law.cruise_speed - law.start_speed) / law.ramp_time >
-          lim.accel_max) {
+      kSmoothDMax * std::fabs(law.cruise_speed - law.start_speed) / law.ramp_time > lim.accel_max) {
     return PathStatus::kAccelerationAboveLimit;
   }
   if (law.ramp_time == R(0) && law.start_speed != law.cruise_speed) {
@@ -374,8 +380,8 @@ PathStatus validate(const ReferencePath& p, const PathLimits& lim) {
   real_t s = R(0);
   for (std::uint8_t i = 0; i < r.count; ++i) {
     const PathSegment& g = r.segment[i];
-    if (!finite(g.s0) || !finite(g.length) || !finite(g.x0) || !finite(g.y0) ||
-        !finite(g.psi0) || !finite(g.k0) || !finite(g.k1)) {
+    if (!finite(g.s0) || !finite(g.length) || !finite(g.x0) || !finite(g.y0) || !finite(g.psi0) ||
+        !finite(g.k0) || !finite(g.k1)) {
       return PathStatus::kNonFinite;
     }
     if (!(g.length > R(0))) return PathStatus::kBadTurnGeometry;

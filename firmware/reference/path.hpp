@@ -30,22 +30,22 @@ inline constexpr real_t kMaxCornerAngle = R(2.9670597283903604);  // 170 deg
 // Why a path was refused. kOk: usable at every time.
 enum class PathStatus : std::uint8_t {
   kOk = 0,
-  kNonFinite,           // a waypoint, radius, speed, knot or helix parameter is NaN or Inf
-  kTooFewWaypoints,     // fewer than 2
-  kTooManyWaypoints,    // more than kMaxWaypoints (or depth knots above kMaxDepthKnots)
-  kCoincidentWaypoints, // two consecutive waypoints closer than 1 mm
-  kCornerTooSharp,      // heading change above kMaxCornerAngle
-  kLegTooShort,         // the turns at both ends of a leg do not fit on it at this radius
-  kTurnRateAboveBox,    // cruise speed x curvature above the yaw-rate limit
-  kSpeedAboveBox,       // cruise (3-D) speed above the speed limit
-  kSpeedTooLow,         // cruise speed <= 0 (the tangent angles need motion)
+  kNonFinite,               // a waypoint, radius, speed, knot or helix parameter is NaN or Inf
+  kTooFewWaypoints,         // fewer than 2
+  kTooManyWaypoints,        // more than kMaxWaypoints (or depth knots above kMaxDepthKnots)
+  kCoincidentWaypoints,     // two consecutive waypoints closer than 1 mm
+  kCornerTooSharp,          // heading change above kMaxCornerAngle
+  kLegTooShort,             // the turns at both ends of a leg do not fit on it at this radius
+  kTurnRateAboveBox,        // cruise speed x curvature above the yaw-rate limit
+  kSpeedAboveBox,           // cruise (3-D) speed above the speed limit
+  kSpeedTooLow,             // cruise speed <= 0 (the tangent angles need motion)
   kAccelerationAboveLimit,  // the time law's speed ramp accelerates faster than allowed
-  kBadTurnGeometry,     // turn radius <= 0 or ramp length < 0
-  kBadDepthProfile,     // no knot, knots not strictly increasing in s
-  kDepthOutsideBox,     // a depth knot outside [z_min, z_max]
-  kClimbAboveBox,       // path pitch above theta_max or pitch rate above its limit
-  kBadHelix,            // validate(HelixParams) refused the helix
-  kUnknownKind,         // the path kind is not one this firmware knows
+  kBadTurnGeometry,         // turn radius <= 0 or ramp length < 0
+  kBadDepthProfile,         // no knot, knots not strictly increasing in s
+  kDepthOutsideBox,         // a depth knot outside [z_min, z_max]
+  kClimbAboveBox,           // path pitch above theta_max or pitch rate above its limit
+  kBadHelix,                // validate(HelixParams) refused the helix
+  kUnknownKind,             // the path kind is not one this firmware knows
 };
 
 const char* to_string(PathStatus s);

@@ -196,8 +196,8 @@ void read_path(MissionReader t, const PathLimits& lim, MissionSpec* m) {
     const PathStatus ls = lawnmower_waypoints(l, &r);
     if (ls != PathStatus::kOk) t.fail("lines", std::string("survey refused: ") + to_string(ls));
   } else {
-    t.fail("type", "expected \"line\", \"waypoints\" or \"lawnmower\", got \"" + m->path_type +
-                       "\"");
+    t.fail("type",
+           "expected \"line\", \"waypoints\" or \"lawnmower\", got \"" + m->path_type + "\"");
   }
   r.turn_radius = static_cast<real_t>(t.number_or("turn_radius", r.turn_radius));
   r.ramp_length = static_cast<real_t>(t.number_or("ramp_length", r.ramp_length));

@@ -15,15 +15,15 @@
 namespace auv::sim {
 
 struct FormationChangeSpec {
-  double time = 0.0;            // s, when the blend starts
-  std::vector<Vec5d> offsets;   // new d_ir, one per vehicle
+  double time = 0.0;           // s, when the blend starts
+  std::vector<Vec5d> offsets;  // new d_ir, one per vehicle
 };
 
 struct MissionSpec {
   bool has_path = false;
-  std::string path_type;  // "line", "waypoints", "lawnmower"
-  RouteSpec route{};      // the waypoints as the firmware receives them
-  ReferencePath path{};   // built and validated route
+  std::string path_type;          // "line", "waypoints", "lawnmower"
+  RouteSpec route{};              // the waypoints as the firmware receives them
+  ReferencePath path{};           // built and validated route
   double offset_speed_max = 0.0;  // m/s, [formation_transition]
   double offset_accel_max = 0.0;  // m/s^2
   std::vector<FormationChangeSpec> changes;

@@ -288,7 +288,8 @@ TEST_CASE("app: a leader reference the laws cannot use is refused; the last good
     if (bad == 1) lr.helix.radius = R(0);
     b.send(lr);
     REQUIRE(b.app.counters().references_rejected == static_cast<std::uint32_t>(bad + 1));
-    REQUIRE(std::memcmp(&b.app.config().controller.reference.helix, &good, sizeof(HelixParams)) == 0);
+    REQUIRE(std::memcmp(&b.app.config().controller.reference.helix, &good, sizeof(HelixParams)) ==
+            0);
     REQUIRE(b.period().mode == VehicleMode::kRun);
     REQUIRE(ref.period().mode == VehicleMode::kRun);
     REQUIRE(all_finite(b.last_force()));
