@@ -19,7 +19,8 @@ class MissionReader {
     throw ScenarioError(file_ + ": field '" + path(key) + "': " + what);
   }
   std::string path(const std::string& key) const {
-    return key.empty() ? prefix_ : prefix_ + "." + key;
+    if (key.empty()) return prefix_;
+    return prefix_.empty() ? key : prefix_ + "." + key;
   }
   bool has(const std::string& key) const { return t_.contains(key); }
   const toml::node& node(const std::string& key) {
