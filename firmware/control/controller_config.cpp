@@ -78,6 +78,10 @@ PathLimits path_limits(const Limits& l) {
   return p;
 }
 
+OffsetBounds offset_bounds(const Limits& l) {
+  return OffsetBounds{(R(1) - kPathBoxShare) * l.nu_max[kU], kPathAccelMax};
+}
+
 Status validate(const ControllerConfig& c) {
   if (validate(c.nominal) != Status::kOk) return Status::kInvalidArgument;
   if (!positive(c.gains.kp) || !positive(c.gains.kv) || !positive(c.gains.lambda1) ||

@@ -9,6 +9,7 @@
 #include "firmware/control/scheme.hpp"
 #include "firmware/core/config.hpp"
 #include "firmware/formation/formation.hpp"
+#include "firmware/formation/offset_schedule.hpp"
 #include "firmware/model/vehicle_params.hpp"
 #include "firmware/msg/messages.hpp"
 #include "firmware/observer/observer_settings.hpp"
@@ -99,9 +100,10 @@ struct ConventionalDlmpcSettings {
 struct ControllerConfig {
   std::uint8_t vehicle_index = 0;  // 0-based
   Scheme scheme = Scheme::kBackstepping;
-  VehicleParams nominal{};     // M*, C*, D* come from here
-  ReferencePath reference{};   // the virtual leader's path: helix (27) or route
-  Vec5 offset = Vec5::Zero();  // d_ir
+  VehicleParams nominal{};          // M*, C*, D* come from here
+  ReferencePath reference{};        // the virtual leader's path: helix (27) or route
+  Vec5 offset = Vec5::Zero();       // d_ir (before the first formation change)
+  OffsetSchedule offset_changes{};  // formation changes in flight (offset_schedule.hpp)
   NeighbourSet neighbours{};
   BacksteppingGains gains{};
   MpcWeights weights{};
@@ -128,6 +130,10 @@ inline constexpr real_t kPathAccelMax = R(0.2);  // m/s^2
 
 // What a reference path must stay inside, from the controller's limits.
 PathLimits path_limits(const Limits& l);
+
+// What a formation change may do: the share of the speed box the path leaves free, and the
+// path's acceleration limit.
+OffsetBounds offset_bounds(const Limits& l);
 
 // Checks ranges that every scheme relies on (positive gains and limits, horizon, periods).
 Status validate(const ControllerConfig& c);

@@ -1,6 +1,7 @@
 #include "firmware/control/formation_controller.hpp"
 
 #include "firmware/control/backstepping.hpp"
+#include "firmware/control/slot_reference.hpp"
 #include "firmware/core/math.hpp"
 #include "firmware/reference/path.hpp"
 
@@ -8,9 +9,11 @@ namespace auv {
 
 #if !defined(AUV_REAL_FLOAT)
 // Static memory of one vehicle's controller, all solver workspaces included: 64 KiB, plus the
-// reference route's segment table (kMaxPathSegments segments) that its configuration carries.
-static_assert(sizeof(FormationController) <= 64 * 1024 + sizeof(RoutePath),
-              "controller exceeds 64 KiB plus its route table");
+// reference route's segment table (kMaxPathSegments segments) and the formation changes that its
+// configuration carries (and the initial relative offsets the changes blend from).
+static_assert(sizeof(FormationController) <=
+                  64 * 1024 + sizeof(RoutePath) + 2 * sizeof(OffsetSchedule),
+              "controller exceeds 64 KiB plus its route table and formation changes");
 #endif
 
 namespace {
@@ -31,6 +34,10 @@ Status FormationController::configure(const ControllerConfig& config) {
   if (validate(config.reference, path_limits(config.limits)) != PathStatus::kOk) {
     return Status::kInvalidArgument;
   }
+  if (validate(config.offset_changes, config.offset, config.neighbours.relative,
+               config.neighbours.count, offset_bounds(config.limits)) != ScheduleStatus::kOk) {
+    return Status::kInvalidArgument;
+  }
   // The DLMPCs' memory is sized at compile time for the default horizon.
   if ((config.scheme == Scheme::kHierarchicalDlmpc ||
        config.scheme == Scheme::kConventionalDlmpc) &&
@@ -39,6 +46,7 @@ Status FormationController::configure(const ControllerConfig& config) {
   }
   configured_ = false;
   config_ = config;
+  relative0_ = config.neighbours.relative;
   model_ = nominal_model(config.nominal);
   const ObserverSettings primary = observer_settings(config);
   ControllerConfig fallback_config = config;
@@ -112,9 +120,19 @@ Status FormationController::on_trajectory(const TrajectoryBroadcast& b) {
   return Status::kInvalidArgument;
 }
 
+// Relative offsets d_ij at t while a formation change blends them (held over the horizon).
+void FormationController::update_relative_offsets(time_us t) {
+  if (config_.offset_changes.count == 0) return;
+  for (std::uint8_t k = 0; k < config_.neighbours.count && k < kMaxNeighbours; ++k) {
+    config_.neighbours.relative[k] =
+        relative_at(config_.offset_changes, relative0_[k], k, seconds(t));
+  }
+}
+
 Status FormationController::step(time_us t, ControlOutput* out) {
   if (out == nullptr) return Status::kInvalidArgument;
   if (!configured_ || !have_nav_) return Status::kNotReady;
+  update_relative_offsets(t);
   out->diag = StepDiagnostics{};
   Status s = Status::kNotReady;
   switch (config_.scheme) {
@@ -165,7 +183,7 @@ void FormationController::fill_common_diagnostics(Scheme scheme, bool uses_estim
 // diagnostics; step() / step_fallback() add the common ones.
 Status FormationController::step_backstepping(time_us t, const DisturbanceObserver& obs,
                                               ControlOutput* out) {
-  const ReferenceSample ref = reference_at(config_.reference, seconds(t));
+  const ReferenceSample ref = slot_reference(config_, seconds(t));
   const Vec5 eta_ir = ref.eta + config_.offset;
   const Vec5& eta = nav_.eta;
   const Vec5& nu = nav_.nu;
@@ -203,7 +221,7 @@ Status FormationController::step_backstepping(time_us t, const DisturbanceObserv
 // Scheme (c). Neighbours' states come from their last broadcasts (one control step old): the
 // broadcast sample nearest to t and its forward difference (see neighbour_state()).
 Status FormationController::step_astasmc(time_us t, ControlOutput* out) {
-  const ReferenceSample ref = reference_at(config_.reference, seconds(t));
+  const ReferenceSample ref = slot_reference(config_, seconds(t));
   std::array<NeighbourState, kMaxNeighbours> nb{};
   for (std::uint8_t k = 0; k < config_.neighbours.count; ++k) {
     if (have_neighbour_plan_[k]) nb[k] = neighbour_state(neighbour_plan_[k], t);

@@ -156,7 +156,10 @@ class FormationController {
                     TrajectoryBroadcast* plan) const;
   void rollout_kinematics(time_us t, const Vec5& nu_d, TrajectoryBroadcast* plan) const;
 
+  void update_relative_offsets(time_us t);
+
   ControllerConfig config_{};
+  std::array<Vec5, kMaxNeighbours> relative0_{};  // d_ij before the first formation change
   Model model_{};
   bool configured_ = false;
   bool have_nav_ = false;

@@ -21,6 +21,18 @@ ReferencePath reference_path(const Scenario& s) {
   return s.mission.has_path ? s.mission.path : helix_path(helix_params(s));
 }
 
+Vec5d slot_offset(const Scenario& s, std::size_t i, double t) {
+  Vec5d d = s.vehicles[i].offset;
+  for (const FormationChangeSpec& c : s.mission.changes) {
+    if (t <= c.time) break;
+    const double u = std::fmin(1.0, (t - c.time) / c.duration);
+    const double w = u * u * u * (10.0 + u * (-15.0 + 6.0 * u));
+    d += w * (c.offsets[i] - d);
+    if (u < 1.0) break;
+  }
+  return d;
+}
+
 PlantSpec plant_spec(const Scenario& s, std::size_t i) {
   Rng rng(sub_seed(s.seed, 1, i));
   auto perturb = [&](const Vec5d& nominal, const Vec5d& scale) {
@@ -79,7 +91,7 @@ VehicleSample Fleet::sample(std::size_t i, double t, const ReferenceSample& r, c
   v.nu = x.nu;
   v.tau_cmd = tau_cmd;
   v.tau_applied = plants_[i].saturate(tau_delivered);
-  v.eta_ref = r.eta.cast<double>() + s_.vehicles[i].offset;
+  v.eta_ref = r.eta.cast<double>() + slot_offset(s_, i, t);
   v.eta_error = x.eta - v.eta_ref;
   v.eta_error[kTheta] = std::remainder(v.eta_error[kTheta], 2.0 * M_PI);
   v.eta_error[kPsi] = std::remainder(v.eta_error[kPsi], 2.0 * M_PI);

@@ -18,6 +18,8 @@ namespace auv::sim {
 HelixParams helix_params(const Scenario& s);
 // The scenario's reference path: its [path] route if it has one, else the helix.
 ReferencePath reference_path(const Scenario& s);
+// Vehicle i's offset d_ir at t, formation changes blended in (what the log's slot uses).
+Vec5d slot_offset(const Scenario& s, std::size_t i, double t);
 
 // The true plant of vehicle i (nominal scaled by the plant factors and the seeded random
 // uncertainty).

@@ -45,6 +45,18 @@ ControllerConfig controller_config(const Scenario& s, std::size_t i) {
   if (neighbours_of(g, static_cast<std::uint8_t>(i), &c.neighbours) != Status::kOk) {
     throw std::runtime_error("invalid formation graph for vehicle " + std::to_string(i + 1));
   }
+  // Formation changes: this vehicle's new offset and its neighbour slots' relative offsets.
+  const std::vector<FormationChangeSpec>& changes = s.mission.changes;
+  c.offset_changes.count = static_cast<std::uint8_t>(changes.size());
+  for (std::size_t k = 0; k < changes.size() && k < kMaxFormationChanges; ++k) {
+    OffsetChange& oc = c.offset_changes.change[k];
+    oc.start = static_cast<real_t>(changes[k].time);
+    oc.duration = static_cast<real_t>(changes[k].duration);
+    oc.offset = to_real(changes[k].offsets[i]);
+    for (std::uint8_t n = 0; n < c.neighbours.count; ++n) {
+      oc.relative[n] = to_real(changes[k].offsets[i] - changes[k].offsets[c.neighbours.index[n]]);
+    }
+  }
   c.limits.nu_max = to_real(s.nu_max);
   c.limits.tau_max = to_real(s.tau_max);
   c.limits.z_min = static_cast<real_t>(s.z_min);

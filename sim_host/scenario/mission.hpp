@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "firmware/formation/offset_schedule.hpp"
 #include "firmware/reference/path.hpp"
 #include "sim_host/plant/disturbance.hpp"
 
@@ -16,6 +17,7 @@ namespace auv::sim {
 
 struct FormationChangeSpec {
   double time = 0.0;           // s, when the blend starts
+  double duration = 0.0;       // s, the fleet's blend (from the bounds and the largest change)
   std::vector<Vec5d> offsets;  // new d_ir, one per vehicle
 };
 
@@ -30,9 +32,12 @@ struct MissionSpec {
 };
 
 // Reads [path], [formation_transition] and [[formation_change]] of `root` (absent tables leave
-// *m empty). `lim`: what the path must stay inside; `vehicles`: fleet size. Throws
-// ScenarioError "<file>: field '<path>': <problem>".
+// *m empty). `lim`: what the path must stay inside; `bounds`: the box-derived maxima of an
+// offset change (offset_bounds()); `offsets0`: the vehicles' initial d_ir; `adjacency`: a_ij
+// (the blend must respect the bounds for every relative offset too). Throws ScenarioError
+// "<file>: field '<path>': <problem>".
 void read_mission(const std::string& file, const toml::table& root, const PathLimits& lim,
-                  std::size_t vehicles, MissionSpec* m);
+                  const OffsetBounds& bounds, const std::vector<Vec5d>& offsets0,
+                  const std::vector<std::vector<double>>& adjacency, MissionSpec* m);
 
 }  // namespace auv::sim

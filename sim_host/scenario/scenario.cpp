@@ -540,16 +540,19 @@ Scenario load_scenario(const std::string& path) {
   for (const char* key : {"path", "formation_transition", "formation_change"}) {
     if (r.has(key)) (void)r.node(key);
   }
+  r.finish();
+  validate_scenario(s);
   {
     Limits lim;
     lim.nu_max = to_real(s.nu_max);
     lim.theta_max = static_cast<real_t>(s.theta_max);
     lim.z_min = static_cast<real_t>(s.z_min);
     lim.z_max = static_cast<real_t>(s.z_max);
-    read_mission(path, root, path_limits(lim), s.vehicles.size(), &s.mission);
+    std::vector<Vec5d> offsets0;
+    for (const VehicleSpec& v : s.vehicles) offsets0.push_back(v.offset);
+    read_mission(path, root, path_limits(lim), offset_bounds(lim), offsets0, s.adjacency,
+                 &s.mission);
   }
-  r.finish();
-  validate_scenario(s);
   return s;
 }
 

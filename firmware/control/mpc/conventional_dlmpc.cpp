@@ -4,8 +4,8 @@
 #include <limits>
 
 #include "firmware/control/mpc/neighbour_targets.hpp"
+#include "firmware/control/slot_reference.hpp"
 #include "firmware/core/math.hpp"
-#include "firmware/reference/path.hpp"
 
 namespace auv {
 
@@ -28,7 +28,7 @@ Status ConventionalDlmpc<N>::step(const ControllerConfig& c, const Model& model,
   p.q2 = c.weights.q2;
   ReferenceSample r0{};
   for (int k = 0; k <= N; ++k) {
-    const ReferenceSample r = reference_at(c.reference, t + static_cast<real_t>(k) * h);
+    const ReferenceSample r = slot_reference(c, t + static_cast<real_t>(k) * h);
     if (k == 0) r0 = r;
     const std::size_t i = static_cast<std::size_t>(k);
     p.eta_ref[i] = r.eta + c.offset;

@@ -5,8 +5,8 @@
 
 #include "firmware/control/backstepping.hpp"
 #include "firmware/control/mpc/neighbour_targets.hpp"
+#include "firmware/control/slot_reference.hpp"
 #include "firmware/core/math.hpp"
-#include "firmware/reference/path.hpp"
 
 namespace auv {
 
@@ -41,7 +41,7 @@ ReferenceSample position_reference_and_boxes(const ControllerConfig& c, const Mp
   pp->qij = c.weights.qij;
   ReferenceSample r0{};
   for (int k = 0; k <= N; ++k) {
-    const ReferenceSample r = reference_at(c.reference, t + static_cast<real_t>(k) * h);
+    const ReferenceSample r = slot_reference(c, t + static_cast<real_t>(k) * h);
     if (k == 0) r0 = r;
     const Vec5 eta_ir = r.eta + c.offset;
     pp->eta_ref[static_cast<std::size_t>(k)] = eta_ir;
