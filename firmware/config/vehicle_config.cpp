@@ -37,6 +37,10 @@ struct Reader {
   unsigned offsets_line = 0, adjacency_line = 0, number_line = 0, data_bitrate_line = 0;
   unsigned z_max_line = 0, beta3_line = 0, control_period_line = 0, alpha_line = 0;
   unsigned rate_line = 0;  // reference.period or reference.angular_rate
+  // [path]: a route as a mission computer describes it, compiled in finish().
+  RouteSpec route{};
+  bool have_path = false, have_cruise = false, have_start = false;
+  unsigned path_line = 0, reference_line = 0;
   bool data_bitrate_set = false;
 
   bool fail(const char* fmt, ...) __attribute__((format(printf, 2, 3))) {
@@ -150,6 +154,29 @@ struct Reader {
     }
     return true;
   }
+  // [[a, b], ...]: 1 to max rows of 2 finite numbers.
+  template <std::size_t N>
+  bool pairs(const TomlValue& v, std::array<real_t, N>* a, std::array<real_t, N>* b,
+             std::uint8_t* count) {
+    static_assert(N <= kMaxTomlRows, "the rows fit one TOML array");
+    const std::size_t max = N;
+    if (v.kind != TomlKind::kArrayOfArrays || v.row_count == 0 || v.row_count > max) {
+      return fail("expected 1 to %zu rows of 2 numbers, got %s", max, toml_kind_name(v.kind));
+    }
+    for (std::size_t i = 0; i < v.row_count; ++i) {
+      if (v.row_length[i] != 2) {
+        return fail("row %zu: expected 2 numbers, got %zu", i, v.row_length[i]);
+      }
+      const double x = v.numbers[v.row_start[i]], y = v.numbers[v.row_start[i] + 1];
+      if (!std::isfinite(x) || !std::isfinite(y)) {
+        return fail("row %zu: expected finite numbers", i);
+      }
+      (*a)[i] = static_cast<real_t>(x);
+      (*b)[i] = static_cast<real_t>(y);
+    }
+    *count = static_cast<std::uint8_t>(v.row_count);
+    return true;
+  }
   bool vec5(const TomlValue& v, Sign sign, Vec5* out) {
     double d[5];
     if (!numbers5(v, sign, d)) return false;
@@ -167,6 +194,21 @@ struct Field {
 
 ControllerConfig& ctl(Reader& r) {
   return r.cfg.app.controller;
+}
+
+// A [path] key: marks the file as giving a route instead of the helix of [reference].
+bool path_key(Reader& r) {
+  r.have_path = true;
+  if (r.path_line == 0) r.path_line = r.line;
+  return true;
+}
+
+bool non_negative(Reader& r, const TomlValue& v, real_t* out) {
+  double d = 0;
+  if (!r.number(v, &d)) return false;
+  if (!(d >= 0)) return r.fail("expected a number >= 0, got %g", d);
+  *out = static_cast<real_t>(d);
+  return true;
 }
 
 // Every key a vehicle file may hold. The apply functions check the value's type and range;
@@ -322,6 +364,37 @@ const Field kFields[] = {
        return true;
      }},
     {"reference", "z0", [](Reader& r, const TomlValue& v) { return r.real(v, &ctl(r).reference.helix.z0); }},
+    // [path]: a route of straight legs and smooth turns (firmware/reference/path.hpp) in place
+    // of the helix; compiled and checked against [limits] once the whole file is read.
+    {"path", "waypoints",
+     [](Reader& r, const TomlValue& v) {
+       return path_key(r) && r.pairs(v, &r.route.x, &r.route.y, &r.route.count);
+     }},
+    {"path", "turn_radius",
+     [](Reader& r, const TomlValue& v) { return path_key(r) && r.positive(v, &r.route.turn_radius); }},
+    {"path", "ramp_length",
+     [](Reader& r, const TomlValue& v) {
+       return path_key(r) && non_negative(r, v, &r.route.ramp_length);
+     }},
+    {"path", "cruise_speed",
+     [](Reader& r, const TomlValue& v) {
+       r.have_cruise = true;
+       return path_key(r) && r.positive(v, &r.route.law.cruise_speed);
+     }},
+    {"path", "start_speed",
+     [](Reader& r, const TomlValue& v) {
+       r.have_start = true;
+       return path_key(r) && non_negative(r, v, &r.route.law.start_speed);
+     }},
+    {"path", "ramp_time",
+     [](Reader& r, const TomlValue& v) {
+       return path_key(r) && non_negative(r, v, &r.route.law.ramp_time);
+     }},
+    {"path", "depth",
+     [](Reader& r, const TomlValue& v) {
+       return path_key(r) &&
+              r.pairs(v, &r.route.depth.s, &r.route.depth.z, &r.route.depth.count);
+     }},
     // [formation]
     {"formation", "offsets",
      [](Reader& r, const TomlValue& v) {
@@ -552,7 +625,7 @@ bool on_table(void* context, const char* table, unsigned line, ConfigError* erro
   if (table_known(table)) return true;
   set_error(error, s->reader.file, line,
             "unknown table [%s]; expected one of: vehicle, can, realtime, timing, reference, "
-            "formation, model, limits, gains, observer, mpc, astasmc, conventional_dlmpc",
+            "path, formation, model, limits, gains, observer, mpc, astasmc, conventional_dlmpc",
             table);
   return false;
 }
@@ -577,6 +650,7 @@ bool on_key(void* context, const char* table, const char* key, unsigned line,
     }
     s->seen[i] = true;
     s->seen_line[i] = line;
+    if (std::strcmp(table, "reference") == 0 && r.reference_line == 0) r.reference_line = line;
     return kFields[i].apply(r, value);
   }
   // Unknown key: list the known ones of this table.
@@ -669,6 +743,21 @@ bool finish(Reader& r) {
         static_cast<unsigned>(r.cfg.can.bitrate), static_cast<unsigned>(r.cfg.can.data_bitrate));
   }
   r.cfg.app.frame_mode = r.cfg.can.mode;
+  if (r.have_path) {
+    if (r.reference_line != 0) {
+      return r.fail_at(r.reference_line, "reference",
+                       "give [reference] (the helix) or [path] (a route), not both ([path] on "
+                       "line %u)",
+                       r.path_line);
+    }
+    if (r.route.count == 0) return r.fail_at(r.path_line, "path.waypoints", "missing");
+    if (!r.have_cruise) return r.fail_at(r.path_line, "path.cruise_speed", "missing");
+    if (!r.have_start) r.route.law.start_speed = r.route.law.cruise_speed;
+    const PathStatus ps = build_route(r.route, path_limits(c.limits), &c.reference);
+    if (ps != PathStatus::kOk) {
+      return r.fail_at(r.path_line, "path", "route refused (%s)", to_string(ps));
+    }
+  }
   // The controller's own checks: each is covered by a field check above, so this only fails
   // if the two drift apart; it still keeps a bad configuration from starting.
   const Status vs = validate(c);

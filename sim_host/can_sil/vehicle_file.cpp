@@ -130,14 +130,16 @@ std::string body(const config::VehicleConfig& v) {
   line("nav_timeout", seconds(a.nav_timeout, "timing.nav_timeout"));
   line("neighbour_timeout", seconds(a.neighbour_timeout, "timing.neighbour_timeout"));
   line("recovery_hold", seconds(a.recovery_hold, "timing.recovery_hold"));
-  t += "\n[reference]\n";
-  line("radius", exact(static_cast<double>(c.reference.radius), "reference.radius"));
-  line("angular_rate",
-       exact(static_cast<double>(c.reference.angular_rate), "reference.angular_rate"));
-  line("climb_rate", exact(static_cast<double>(c.reference.climb_rate), "reference.climb_rate"));
-  line("centre", "[" + exact(static_cast<double>(c.reference.x_centre), "reference.centre") + ", " +
-                     exact(static_cast<double>(c.reference.y_centre), "reference.centre") + "]");
-  line("z0", exact(static_cast<double>(c.reference.z0), "reference.z0"));
+  if (c.reference.kind == PathKind::kHelix) {
+    const HelixParams& h = c.reference.helix;
+    t += "\n[reference]\n";
+    line("radius", exact(static_cast<double>(h.radius), "reference.radius"));
+    line("angular_rate", exact(static_cast<double>(h.angular_rate), "reference.angular_rate"));
+    line("climb_rate", exact(static_cast<double>(h.climb_rate), "reference.climb_rate"));
+    line("centre", "[" + exact(static_cast<double>(h.x_centre), "reference.centre") + ", " +
+                       exact(static_cast<double>(h.y_centre), "reference.centre") + "]");
+    line("z0", exact(static_cast<double>(h.z0), "reference.z0"));
+  }
   t += "\n[model]\n";
   line("mass", vec5(c.nominal.mass, "model.mass"));
   line("linear_damping", vec5(c.nominal.linear_damping, "model.linear_damping"));
@@ -197,6 +199,58 @@ std::string body(const config::VehicleConfig& v) {
   return t;
 }
 
+// [path]: the scenario's route as the mission computer describes it (waypoints, turn shape,
+// time law, depth knots); the vehicle compiles it as the simulator did.
+std::string path(const Scenario& s) {
+  if (!s.mission.has_path) return "";
+  const RouteSpec& r = s.mission.route;
+  std::string t = "\n[path]\n";
+  auto rows = [](const std::array<real_t, kMaxWaypoints>& a,
+                 const std::array<real_t, kMaxWaypoints>& b, std::size_t n, const char* field) {
+    std::string v = "[";
+    for (std::size_t k = 0; k < n; ++k) {
+      v += "[" + exact(static_cast<double>(a[k]), field) + ", " +
+           exact(static_cast<double>(b[k]), field) + "]";
+      v += k + 1 < n ? ", " : "]";
+    }
+    return v;
+  };
+  std::array<real_t, kMaxWaypoints> ds{}, dz{};
+  for (std::size_t k = 0; k < r.depth.count; ++k) {
+    ds[k] = r.depth.s[k];
+    dz[k] = r.depth.z[k];
+  }
+  t += "waypoints = " + rows(r.x, r.y, r.count, "path.waypoints") + "\n";
+  t += "turn_radius = " + exact(static_cast<double>(r.turn_radius), "path.turn_radius") + "\n";
+  t += "ramp_length = " + exact(static_cast<double>(r.ramp_length), "path.ramp_length") + "\n";
+  t += "cruise_speed = " + exact(static_cast<double>(r.law.cruise_speed), "path.cruise_speed") +
+       "\n";
+  t += "start_speed = " + exact(static_cast<double>(r.law.start_speed), "path.start_speed") + "\n";
+  t += "ramp_time = " + exact(static_cast<double>(r.law.ramp_time), "path.ramp_time") + "\n";
+  t += "depth = " + rows(ds, dz, r.depth.count, "path.depth") + "\n";
+  return t;
+}
+
+bool same_route(const RoutePath& a, const RoutePath& b) {
+  if (a.count != b.count || a.length != b.length || a.law.cruise_speed != b.law.cruise_speed ||
+      a.law.start_speed != b.law.start_speed || a.law.ramp_time != b.law.ramp_time ||
+      a.depth.count != b.depth.count) {
+    return false;
+  }
+  for (std::size_t k = 0; k < a.count; ++k) {
+    const PathSegment& p = a.segment[k];
+    const PathSegment& q = b.segment[k];
+    if (p.s0 != q.s0 || p.length != q.length || p.x0 != q.x0 || p.y0 != q.y0 || p.psi0 != q.psi0 ||
+        p.k0 != q.k0 || p.k1 != q.k1) {
+      return false;
+    }
+  }
+  for (std::size_t k = 0; k < a.depth.count; ++k) {
+    if (a.depth.s[k] != b.depth.s[k] || a.depth.z[k] != b.depth.z[k]) return false;
+  }
+  return true;
+}
+
 std::string formation(const Scenario& s) {
   std::string t = "\n[formation]\noffsets = [\n";
   for (const VehicleSpec& v : s.vehicles) {
@@ -242,10 +296,17 @@ Checked make(const Scenario& s, std::size_t i, const VehicleFileOptions& o) {
       p.state_penalty != q.state_penalty) {
     throw std::runtime_error("[mpc]: a vehicle file gives both DLMPC layers the same settings");
   }
+  if (!s.mission.changes.empty()) {
+    throw std::runtime_error(
+        "[[formation_change]]: a vehicle file does not carry formation changes (yet)");
+  }
+  if (direct.app.controller.reference.kind == PathKind::kRoute && !s.mission.has_path) {
+    throw std::runtime_error("the scenario's route has no [path] description to write");
+  }
   Checked c;
   c.text = "# vehicle " + std::to_string(i + 1) + " of scenario '" + s.name +
            "' (written by the simulator; format: /etc/auv-fw/vehicle.toml)\n" + body(direct) +
-           formation(s);
+           path(s) + formation(s);
   const std::string name = "vehicle" + std::to_string(i + 1) + ".toml";
   config::ConfigError error;
   if (!config::read_vehicle_config(c.text.data(), c.text.size(), name.c_str(), &c.read, &error)) {
@@ -254,7 +315,10 @@ Checked make(const Scenario& s, std::size_t i, const VehicleFileOptions& o) {
   }
   const ControllerConfig& got = c.read.app.controller;
   const ControllerConfig& want = direct.app.controller;
-  if (body(c.read) != body(direct) || got.offset != want.offset ||
+  const bool same_path = got.reference.kind == want.reference.kind &&
+                         (want.reference.kind == PathKind::kHelix ||
+                          same_route(got.reference.route, want.reference.route));
+  if (body(c.read) != body(direct) || !same_path || got.offset != want.offset ||
       got.vehicle_index != want.vehicle_index ||
       !same_neighbours(got.neighbours, want.neighbours)) {
     throw std::runtime_error(name + ": the configuration read back differs from the scenario's");

@@ -11,6 +11,7 @@
 #include "firmware/config/toml_lite.hpp"
 #include "firmware/config/vehicle_config.hpp"
 #include "firmware/control/paper_config.hpp"
+#include "firmware/reference/path.hpp"
 #include "tests/support/no_heap.hpp"
 
 using namespace auv;
@@ -44,8 +45,9 @@ void require_same_controller(const ControllerConfig& a, const ControllerConfig& 
   REQUIRE(a.nominal.z_g == b.nominal.z_g);
   REQUIRE(a.nominal.z_b == b.nominal.z_b);
   REQUIRE(a.reference.helix.radius == b.reference.helix.radius);
-  REQUIRE(a.reference.helix.angular_rate ==
-          Approx(b.reference.helix.angular_rate).epsilon(4 * std::numeric_limits<real_t>::epsilon()));
+  REQUIRE(
+      a.reference.helix.angular_rate ==
+      Approx(b.reference.helix.angular_rate).epsilon(4 * std::numeric_limits<real_t>::epsilon()));
   REQUIRE(a.reference.helix.climb_rate == b.reference.helix.climb_rate);
   REQUIRE(a.reference.helix.z0 == b.reference.helix.z0);
   require_equal(a.offset, b.offset);
@@ -385,6 +387,17 @@ TEST_CASE("vehicle config: every bad file is refused with file, line, field and 
        "not both (angular_rate on line 2)"},
       {"[reference]\nangular_rate = 0\n",
        "v.toml:2: field 'reference.angular_rate': expected a non-zero angular rate (rad/s), got 0"},
+      {"[path]\nwaypoints = [[0, 0], [100, 0]]\ncruise_speed = 50\n",
+       "v.toml:2: field 'path': route refused (speed above the velocity box)"},
+      {"[path]\nwaypoints = [[0, 0], [100, 0], [0, 1]]\ncruise_speed = 1\n",
+       "v.toml:2: field 'path': route refused (corner sharper than 170 deg)"},
+      {"[path]\nwaypoints = [[0, 0], [100, 0]]\n", "v.toml:2: field 'path.cruise_speed': missing"},
+      {"[path]\ncruise_speed = 1\n", "v.toml:2: field 'path.waypoints': missing"},
+      {"[path]\nwaypoints = [[0, 0, 1], [100, 0]]\ncruise_speed = 1\n",
+       "v.toml:2: field 'path.waypoints': row 0: expected 2 numbers, got 3"},
+      {"[reference]\nradius = 20\n[path]\nwaypoints = [[0, 0], [100, 0]]\ncruise_speed = 1\n",
+       "v.toml:2: field 'reference': give [reference] (the helix) or [path] (a route), not both "
+       "([path] on line 4)"},
   };
   for (const Case& k : cases) {
     INFO(k.text);
@@ -415,10 +428,27 @@ TEST_CASE("vehicle config: the helix rate as angular_rate equals the one from th
   REQUIRE(read("[reference]\nperiod = 400\n", &by_period, &e));
   // 2 pi / 400 in its shortest round-trip decimal form (what the simulator writes).
   REQUIRE(read("[reference]\nangular_rate = 0.015707963267948967\n", &by_rate, &e));
-  REQUIRE(by_rate.app.controller.reference.angular_rate ==
-          by_period.app.controller.reference.angular_rate);
+  REQUIRE(by_rate.app.controller.reference.helix.angular_rate ==
+          by_period.app.controller.reference.helix.angular_rate);
   REQUIRE(read("[reference]\nangular_rate = -0.02\n", &by_rate, &e));  // the other way round
-  REQUIRE(by_rate.app.controller.reference.angular_rate == static_cast<real_t>(-0.02));
+  REQUIRE(by_rate.app.controller.reference.helix.angular_rate == static_cast<real_t>(-0.02));
+}
+
+TEST_CASE("vehicle config: [path] gives a route the leader follows instead of the helix") {
+  VehicleConfig c;
+  ConfigError e;
+  REQUIRE(read("[path]\nwaypoints = [[5, -2], [105, -2]]\ncruise_speed = 1.2\ndepth = [[0, 9]]\n",
+               &c, &e));
+  const ReferencePath& p = c.app.controller.reference;
+  REQUIRE(p.kind == PathKind::kRoute);
+  REQUIRE(p.route.law.start_speed == p.route.law.cruise_speed);  // no ramp given
+  // A straight leg east at constant speed: x = 5 + 1.2 t, y = -2, z = 9, heading 0.
+  const ReferenceSample r = reference_at(p, R(10));
+  REQUIRE(r.eta[0] == Approx(17.0).margin(1e-4));
+  REQUIRE(r.eta[1] == Approx(-2.0).margin(1e-4));
+  REQUIRE(r.eta[2] == Approx(9.0).margin(1e-4));
+  REQUIRE(r.eta[4] == Approx(0.0).margin(1e-5));
+  REQUIRE(r.eta_dot[0] == Approx(1.2).margin(1e-5));
 }
 
 TEST_CASE("vehicle config: the ip link command for the configured bit timing") {

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "firmware/control/scheme.hpp"
+#include "firmware/reference/path.hpp"
 #include "sim_host/can_sil/vehicle_file.hpp"
 #include "sim_host/runner/sil_runner.hpp"
 
@@ -20,7 +21,8 @@ std::string scenario(const char* name) {
 }  // namespace
 
 TEST_CASE("vehicle files: every scenario and scheme reads back as the in-memory configuration") {
-  for (const char* name : {"paper.toml", "paper_dlmpc.toml", "harder_sea.toml"}) {
+  for (const char* name :
+       {"paper.toml", "paper_dlmpc.toml", "harder_sea.toml", "lawnmower4.toml"}) {
     Scenario s = load_scenario(scenario(name));
     for (Scheme scheme : kAllSchemes) {
       s.scheme = scheme_name(scheme);
@@ -38,8 +40,23 @@ TEST_CASE("vehicle files: every scenario and scheme reads back as the in-memory 
           REQUIRE(v.fleet_size == s.vehicles.size());
           REQUIRE(v.app.frame_mode == mode);
           REQUIRE(got.scheme == want.scheme);
-          REQUIRE(got.reference.angular_rate == want.reference.angular_rate);
-          REQUIRE(got.reference.radius == want.reference.radius);
+          REQUIRE(got.reference.kind == want.reference.kind);
+          REQUIRE(got.reference.helix.angular_rate == want.reference.helix.angular_rate);
+          REQUIRE(got.reference.helix.radius == want.reference.helix.radius);
+          const RoutePath& gr = got.reference.route;
+          const RoutePath& wr = want.reference.route;
+          REQUIRE(gr.count == wr.count);
+          REQUIRE(gr.length == wr.length);
+          for (std::size_t k = 0; k < wr.count; ++k) {
+            REQUIRE(gr.segment[k].k1 == wr.segment[k].k1);
+            REQUIRE(gr.segment[k].x0 == wr.segment[k].x0);
+            REQUIRE(gr.segment[k].psi0 == wr.segment[k].psi0);
+          }
+          REQUIRE(gr.law.cruise_speed == wr.law.cruise_speed);
+          // The leader's reference the vehicle computes from the file is the simulator's.
+          for (real_t t : {R(0), R(37.5), R(200), R(419.9)}) {
+            REQUIRE(reference_at(got.reference, t).eta == reference_at(want.reference, t).eta);
+          }
           REQUIRE(got.nominal.mass == want.nominal.mass);
           REQUIRE(got.weights.q1 == want.weights.q1);
           REQUIRE(got.weights.r2 == want.weights.r2);
@@ -72,4 +89,17 @@ TEST_CASE("vehicle files: the text names the vehicle, the interface and the fram
   o.interface = "a_name_too_long_for_linux";
   REQUIRE_THROWS(vehicle_file_text(s, 0, o));
   REQUIRE_THROWS(vehicle_file_text(s, 4, o));  // no vehicle 5
+}
+
+TEST_CASE("vehicle files: a route is written as [path] and compiled by the vehicle") {
+  const Scenario s = load_scenario(scenario("lawnmower4.toml"));
+  const std::string t = vehicle_file_text(s, 0, VehicleFileOptions{});
+  REQUIRE(t.find("\n[path]\nwaypoints = [[") != std::string::npos);
+  REQUIRE(t.find("[reference]") == std::string::npos);  // the helix is not flown
+  REQUIRE(vehicle_file_config(s, 0, VehicleFileOptions{}).app.controller.reference.kind ==
+          PathKind::kRoute);
+  // Formation changes are not carried by a vehicle file: the writer refuses rather than
+  // writing a file whose vehicle would fly a different mission.
+  const Scenario changes = load_scenario(scenario("waypoint_diamond_to_line.toml"));
+  REQUIRE_THROWS(vehicle_file_text(changes, 0, VehicleFileOptions{}));
 }
