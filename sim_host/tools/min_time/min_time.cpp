@@ -6,7 +6,7 @@
 #include <cmath>
 
 #include "firmware/core/math.hpp"
-#include "firmware/reference/helix.hpp"
+#include "firmware/reference/path.hpp"
 #include "sim_host/runner/sil_runner.hpp"
 
 namespace auv::sim {
@@ -32,10 +32,10 @@ PlantState unpack(const Vec10& v) {
 
 // The slot eta_ir(t) = eta_r(t) + d_ir and its rate.
 struct Slot {
-  HelixParams ref;
+  ReferencePath ref;
   Vec5d offset;
   void at(double t, Vec5d* eta, Vec5d* rate) const {
-    const ReferenceSample r = helix_reference(ref, t);
+    const ReferenceSample r = reference_at(ref, static_cast<real_t>(t));
     *eta = r.eta.cast<double>() + offset;
     *rate = r.eta_dot.cast<double>();
   }
@@ -427,7 +427,7 @@ MinTimeCheck min_time_check(const Scenario& s, std::size_t vehicle, const MinTim
     c.state_defect = std::max(c.state_defect, d.cwiseAbs().maxCoeff());
   }
   for (std::size_t nd = static_cast<std::size_t>(r.transit_intervals); nd < r.x.size(); ++nd) {
-    const ReferenceSample ref = helix_reference(cfg.reference, r.t[nd]);
+    const ReferenceSample ref = reference_at(cfg.reference, static_cast<real_t>(r.t[nd]));
     const Vec5d e = r.x[nd].eta - (ref.eta.cast<double>() + cfg.offset.cast<double>());
     c.band_excess =
         std::max({c.band_excess, e.head<3>().norm() - o.band_position,
