@@ -206,12 +206,18 @@ void VehicleApp::apply_leader_reference(const HelixParams& helix) {
     ++counters_.references_rejected;
     return;
   }
-  ControllerConfig c = config_.controller;
-  c.reference = helix_path(helix);
-  if (primary_.configure(c) == Status::kOk) {
-    config_.controller = c;
-  } else {
+  // Swapped in place rather than on a copy of the configuration (which would put a whole
+  // ControllerConfig, route segments and all, on the MCU's stack): a helix only touches the
+  // path's kind and helix, so those two are what a refusal restores.
+  ReferencePath& ref = config_.controller.reference;
+  const PathKind old_kind = ref.kind;
+  const HelixParams old_helix = ref.helix;
+  ref.kind = PathKind::kHelix;
+  ref.helix = helix;
+  if (primary_.configure(config_.controller) != Status::kOk) {
     ++counters_.references_rejected;
+    ref.kind = old_kind;
+    ref.helix = old_helix;
     (void)primary_.configure(config_.controller);  // keep the old reference
   }
   have_nav_ = false;  // configure() forgot the navigation sample

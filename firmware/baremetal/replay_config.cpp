@@ -5,7 +5,9 @@
 namespace auv::baremetal {
 
 Status replay_app_config(AppConfig* out) {
-  AppConfig a;
+  // Built in *out itself (the caller's default AppConfig): a local or temporary AppConfig
+  // would be one more ControllerConfig on the stack.
+  AppConfig& a = *out;
   const Status s = paper_controller_config(0, &a.controller);
   if (s != Status::kOk) return s;
   // Scheme (a) with the firmware's weights for it, as the paper scenario runs it (docs/solver.md,
@@ -18,7 +20,6 @@ Status replay_app_config(AppConfig* out) {
   a.neighbour_timeout = 5 * a.controller.control_period;
   a.recovery_hold = 5 * a.controller.control_period;
   a.autostart = true;
-  *out = a;
   return Status::kOk;
 }
 

@@ -10,7 +10,8 @@
 
 namespace auv::baremetal {
 
-// kOk, or the status of the built-in configuration that failed.
+// kOk, or the status of the built-in configuration that failed. *out must be a
+// default-constructed AppConfig (it is filled in place, not copied, to keep the stack small).
 Status replay_app_config(AppConfig* out);
 
 }  // namespace auv::baremetal

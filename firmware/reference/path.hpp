@@ -21,7 +21,13 @@
 
 namespace auv {
 
-inline constexpr std::size_t kMaxWaypoints = 10;
+// Route size: the simulator's 10 waypoints by default; an MCU build may lower it to what its
+// missions need (toolchain/arm-none-eabi-cortex-m7.cmake: AUV_MAX_WAYPOINTS), since every
+// ControllerConfig copy holds the compiled segments. Longer routes are refused.
+#ifndef AUV_MAX_WAYPOINTS
+#define AUV_MAX_WAYPOINTS 10
+#endif
+inline constexpr std::size_t kMaxWaypoints = AUV_MAX_WAYPOINTS;
 inline constexpr std::size_t kMaxPathSegments = 4 * kMaxWaypoints - 7;  // legs + 3 per corner
 inline constexpr std::size_t kMaxDepthKnots = 8;
 // Heading change above which a corner is refused outright (a hairpin needs a U-turn leg).
