@@ -11,7 +11,7 @@ if(AUV_REAL_FLOAT)
   set(AUV_STACK_BYTES 12288)
 else()
   set(AUV_REPLAY_SCALAR double)
-  set(AUV_STACK_BYTES 16384)
+  set(AUV_STACK_BYTES 17408)
 endif()
 # The recording (sim_host/tools/record_replay) as a byte array, generated at build time.
 set(AUV_REPLAY_BIN ${PROJECT_SOURCE_DIR}/tests/target/replay/paper_replay_${AUV_REPLAY_SCALAR}.bin)
