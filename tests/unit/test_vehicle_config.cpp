@@ -262,7 +262,8 @@ TEST_CASE("vehicle config: every bad file is refused with file, line, field and 
        "data_bitrate"},
       {"[cann]\n",
        "v.toml:1: unknown table [cann]; expected one of: vehicle, can, realtime, timing, "
-       "reference, formation, model, limits, gains, observer, mpc, astasmc, conventional_dlmpc"},
+       "reference, path, formation, model, limits, gains, observer, mpc, astasmc, "
+       "conventional_dlmpc"},
       {"[vehicle]\nnumber = 5\n",
        "v.toml:2: field 'vehicle.number': expected a vehicle of the formation (1 to 4), got 5"},
       {"[vehicle]\nnumber = 1.5\n",
