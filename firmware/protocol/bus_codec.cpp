@@ -88,6 +88,9 @@ void Decoder::reset() {
   }
   last_sync_ = 0;
   have_sync_ = false;
+  sync_candidate_ = 0;
+  sync_candidate_rx_ = 0;
+  have_sync_candidate_ = false;
 }
 
 void Decoder::listen(MessageKind k, std::uint16_t vehicle_mask) {
@@ -118,8 +121,7 @@ bool Decoder::accept_sync(const TimeSync& m, std::uint64_t now_us) {
     return false;
   }
   if (have_sync_) {
-    // The first sync sets the clock (before it `now` means nothing); later ones must neither
-    // go back nor lead the receive time by more than the tolerance.
+    // Later syncs must neither go back nor lead the receive time by more than the tolerance.
     if (m.time < last_sync_) {
       drops_.add(DropReason::kStale);
       return false;
@@ -128,9 +130,27 @@ bool Decoder::accept_sync(const TimeSync& m, std::uint64_t now_us) {
       drops_.add(DropReason::kFuture);
       return false;
     }
+  } else if (max_future_us_ != kNoFutureLimit && m.time > now_us + max_future_us_) {
+    // The first sync sets the clock. One no further ahead of the receive clock than the
+    // tolerance (a lockstep vehicle from boot) is taken at once; one further ahead (a
+    // free-running vehicle, whose receive clock is time since boot, or a vehicle restarted
+    // mid-mission) is taken only when the next sync confirms it: not behind it, and ahead of
+    // it by no more than the receive time elapsed plus the tolerance. Else the newer one
+    // becomes the candidate, so one wild sync cannot latch the clock.
+    const std::uint64_t elapsed = now_us > sync_candidate_rx_ ? now_us - sync_candidate_rx_ : 0;
+    const bool confirmed = have_sync_candidate_ && m.time >= sync_candidate_ &&
+                           m.time - sync_candidate_ <= elapsed + max_future_us_;
+    if (!confirmed) {
+      sync_candidate_ = m.time;
+      sync_candidate_rx_ = now_us;
+      have_sync_candidate_ = true;
+      drops_.add(DropReason::kFuture);
+      return false;
+    }
   }
   last_sync_ = m.time;
   have_sync_ = true;
+  have_sync_candidate_ = false;
   return true;
 }
 

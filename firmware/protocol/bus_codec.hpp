@@ -9,8 +9,9 @@
 //            accepted one of the same source, or older than max_age before `now`, are stale;
 //            samples stamped more than max_future after `now` are refused (so one wild stamp
 //            cannot make every later genuine sample look stale). TimeSyncs must not go back,
-//            must come from the configured source, and (after the first, which sets the clock)
-//            must not lead `now` by more than max_future.
+//            must come from the configured source, and must not lead `now` by more than
+//            max_future; the first (which sets the clock) may lead it further only when the
+//            next sync confirms it (accept_sync), so one wild first sync cannot latch the clock.
 #pragma once
 
 #include <array>
@@ -132,6 +133,10 @@ class Decoder {
   std::array<PerVehicle, kIdVehicles> vehicles_{};
   time_us last_sync_ = 0;
   bool have_sync_ = false;
+  // A first sync too far ahead of the receive clock, waiting for the next one to confirm it.
+  time_us sync_candidate_ = 0;
+  std::uint64_t sync_candidate_rx_ = 0;
+  bool have_sync_candidate_ = false;
 };
 
 }  // namespace auv::can

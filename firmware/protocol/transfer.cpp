@@ -149,6 +149,14 @@ typename BasicReassembler<L, S>::Result BasicReassembler<L, S>::accept(const Can
     if (!toggle) return drop(DropReason::kMalformed);  // the first frame's toggle is 1
     const bool repeat =
         s->have_last && tid == s->last_transfer_id && now_us - s->last_us <= kTimeoutUs;
+    // The start frame again, right after itself (a frame repeated on the bus, as a CAN
+    // retransmission after a lost acknowledgement repeats it): the transfer goes on.
+    if (s->in_progress && tid == s->transfer_id && !s->next_toggle && !end && s->size == data_len &&
+        std::memcmp(buffer(s), f.data.data(), data_len) == 0 &&
+        now_us - s->start_us <= kTimeoutUs) {
+      s->last_us = now_us;
+      return drop(DropReason::kDuplicate);
+    }
     if (s->in_progress) {
       // A new start before the previous transfer ended: that transfer is lost.
       s->in_progress = false;
@@ -182,6 +190,12 @@ typename BasicReassembler<L, S>::Result BasicReassembler<L, S>::accept(const Can
   if (s->ignoring && tid == s->last_transfer_id) {
     s->last_us = now_us;
     if (end) s->ignoring = false;
+    return drop(DropReason::kDuplicate);
+  }
+  // A continuation frame of the transfer just received (its end frame repeated on the bus) is
+  // a duplicate; of any other transfer, out of order.
+  if (!s->in_progress && s->have_last && tid == s->last_transfer_id &&
+      now_us - s->last_us <= kTimeoutUs) {
     return drop(DropReason::kDuplicate);
   }
   if (!s->in_progress || tid != s->transfer_id) return drop(DropReason::kReordered);

@@ -686,7 +686,7 @@ TEST_CASE("decoder: stamps further ahead of the receive time than allowed are re
   // TimeSync: the first sets the clock; later ones neither go back nor run ahead.
   TimeSync ts;
   ts.time = 5000000;
-  REQUIRE(feed(d, frames_of(enc.encode(ts, f, 4), f), 0).size() == 1);
+  REQUIRE(feed(d, frames_of(enc.encode(ts, f, 4), f), 4950000).size() == 1);
   ts.time = 5000000 + 3600000000ull;
   REQUIRE(feed(d, frames_of(enc.encode(ts, f, 4), f), 5000000).empty());
   REQUIRE(d.drops()[DropReason::kFuture] == 2);
@@ -703,6 +703,81 @@ TEST_CASE("decoder: stamps further ahead of the receive time than allowed are re
   REQUIRE(d.drops()[DropReason::kSource] == 1);
   ts.source = kNodeMission;
   REQUIRE(feed(d, frames_of(enc.encode(ts, f, 4), f), 5100000).size() == 1);
+}
+
+TEST_CASE("every frame of a transfer repeated right after itself: delivered once, N duplicates") {
+  // What a CAN retransmission after a lost acknowledgement does to each frame (and what the
+  // broadcast_duplicate fault injects): the repeated start frame must not abandon the transfer
+  // and the repeated end frame is a duplicate, not a frame out of order.
+  for (FrameMode mode : {FrameMode::kFd, FrameMode::kClassic}) {
+    Encoder enc(mode);
+    CanFrame raw[kMaxFramesPerTransfer];
+    const TrajectoryBroadcast a = make_trajectory(2, 11, 1000, 20.0);
+    const TrajectoryBroadcast b = make_trajectory(2, 11, 2000, 21.0);
+    const auto fa = frames_of(enc.encode(a, raw, kMaxFramesPerTransfer), raw);
+    const auto fb = frames_of(enc.encode(b, raw, kMaxFramesPerTransfer), raw);
+    REQUIRE(fa.size() >= 3);
+    std::vector<CanFrame> twice;
+    for (const auto* frames : {&fa, &fb}) {
+      for (const CanFrame& f : *frames) {
+        twice.push_back(f);
+        twice.push_back(f);
+      }
+    }
+    Decoder d;
+    const auto got = feed(d, twice, 0);
+    REQUIRE(got.size() == 2);
+    REQUIRE(same(got[0].trajectory, a));
+    REQUIRE(same(got[1].trajectory, b));
+    REQUIRE(d.drops()[DropReason::kDuplicate] == fa.size() + fb.size());
+    REQUIRE(d.drops().total() == fa.size() + fb.size());
+  }
+}
+
+TEST_CASE("a wild first TimeSync does not latch the clock") {
+  Encoder enc;
+  CanFrame f[4];
+  TimeSync ts;
+  auto sync_at = [&](Decoder& d, time_us t, std::uint64_t now) {
+    ts.time = t;
+    return feed(d, frames_of(enc.encode(ts, f, 4), f), now).size() == 1;
+  };
+  SECTION("lockstep from boot: the genuine syncs behind a wild first one are taken") {
+    Decoder d;
+    d.set_max_future(100000);
+    REQUIRE_FALSE(sync_at(d, 1000000000000ull, 0));  // 11.6 days ahead of the receive clock
+    REQUIRE(d.drops()[DropReason::kFuture] == 1);
+    REQUIRE(sync_at(d, 0, 0));  // plausible against the receive clock: taken at once
+    REQUIRE(sync_at(d, 100000, 0));
+    REQUIRE(sync_at(d, 200000, 100000));
+    REQUIRE(d.drops()[DropReason::kStale] == 0);
+    REQUIRE_FALSE(sync_at(d, 1000000000000ull, 200000));  // and later wild ones are refused
+  }
+  SECTION("free-running: a first sync far ahead of time since boot needs the next to confirm") {
+    Decoder d;
+    d.set_max_future(100000);
+    REQUIRE_FALSE(sync_at(d, 100000000, 1000000));  // mission at 100 s, 1 s after boot
+    REQUIRE(sync_at(d, 101000000, 2000000));        // 1 s later by both clocks: confirmed
+    REQUIRE(sync_at(d, 102000000, 102000000));
+  }
+  SECTION("free-running: a wild first sync is replaced by the genuine ones") {
+    Decoder d;
+    d.set_max_future(100000);
+    REQUIRE_FALSE(sync_at(d, 1000000000000ull, 1000000));
+    REQUIRE_FALSE(sync_at(d, 100000000, 1500000));  // behind the wild one: the new candidate
+    REQUIRE(sync_at(d, 101000000, 2500000));
+    REQUIRE(sync_at(d, 101500000, 101450000));
+    REQUIRE_FALSE(sync_at(d, 1000000000000ull, 101450000));
+    REQUIRE(d.drops()[DropReason::kStale] == 0);
+    REQUIRE(d.drops()[DropReason::kFuture] == 3);
+  }
+  SECTION("a second sync that runs ahead of the receive time elapsed confirms nothing") {
+    Decoder d;
+    d.set_max_future(100000);
+    REQUIRE_FALSE(sync_at(d, 100000000, 1000000));
+    REQUIRE_FALSE(sync_at(d, 200000000, 1100000));  // 100 s later after 0.1 s
+    REQUIRE(sync_at(d, 200100000, 1200000));        // confirms the second
+  }
 }
 
 TEST_CASE("a swap of frames k and k+2 passes the toggle check and is caught by the CRC") {
