@@ -19,6 +19,7 @@
 
 #include "sim_host/compare/compare.hpp"
 #include "sim_host/compare/input_checks.hpp"
+#include "sim_host/compare/scenario_record.hpp"
 #include "sim_host/metrics/metrics.hpp"
 #include "sim_host/output/csv_log.hpp"
 #include "sim_host/runner/sil_runner.hpp"
@@ -112,7 +113,11 @@ int run_single(const CLI::App& app, const RunArgs& a) {
     std::cerr << "error: cannot write " << (dir / "run.csv") << "\n";
     return auv::sim::kExitCannotWrite;
   }
-  std::ofstream(dir / "summary.json") << auv::sim::summary_json(sum, s.name, s.scheme);
+  auv::sim::ScenarioOverrides overrides;
+  overrides.duration = duration;
+  overrides.seed = seed;
+  std::ofstream(dir / "summary.json")
+      << auv::sim::summary_json(sum, s.name, s.scheme, s.seed, overrides.flags());
   if (!a.quiet) {
     std::cout << auv::sim::format_summary(sum,
                                           "scenario '" + s.name + "', scheme '" + s.scheme + "', " +

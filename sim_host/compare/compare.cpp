@@ -18,6 +18,7 @@
 #include "firmware/control/formation_controller.hpp"
 #include "firmware/control/scheme.hpp"
 #include "sim_host/compare/input_checks.hpp"
+#include "sim_host/compare/scenario_record.hpp"
 #include "sim_host/compare/summary_reader.hpp"
 #include "sim_host/metrics/metrics.hpp"
 #include "sim_host/output/csv_log.hpp"
@@ -120,7 +121,13 @@ int run_compare(const CompareOptions& o, std::ostream& out, std::ostream& err) {
     err << "error: cannot create " << dir.string() << ": " << ec.message() << "\n";
     return kExitCannotWrite;
   }
-  fs::copy_file(o.scenario_path, dir / "scenario.toml", fs::copy_options::overwrite_existing, ec);
+  ScenarioOverrides overrides;
+  overrides.duration = o.duration;
+  overrides.seed = o.seed;
+  if (!write_scenario_record(o.scenario_path, overrides, (dir / "scenario.toml").string())) {
+    err << "error: cannot write " << (dir / "scenario.toml").string() << "\n";
+    return kExitCannotWrite;
+  }
 
   std::vector<SchemeRow> rows;
   std::ostringstream timing;
@@ -149,7 +156,8 @@ int run_compare(const CompareOptions& o, std::ostream& out, std::ostream& err) {
       err << "error: cannot write " << (sdir / "run.csv").string() << "\n";
       return 4;
     }
-    std::ofstream(sdir / "summary.json") << summary_json(sum, s.name, name);
+    std::ofstream(sdir / "summary.json")
+        << summary_json(sum, s.name, name, s.seed, overrides.flags());
     rows.push_back(row_from_summary(name, sum));
     timing << name << " " << seconds_text(wall) << "\n";
     if (!o.quiet)

@@ -172,7 +172,8 @@ std::string format_summary(const Summary& s, const std::string& title) {
   return o.str();
 }
 
-std::string summary_json(const Summary& s, const std::string& scenario, const std::string& scheme) {
+std::string summary_json(const Summary& s, const std::string& scenario, const std::string& scheme,
+                         std::uint64_t seed, const std::string& overrides) {
   std::ostringstream o;
   auto vec = [&](const Vec5d& v) {
     std::string r = "[";
@@ -182,6 +183,8 @@ std::string summary_json(const Summary& s, const std::string& scenario, const st
   o << "{\n";
   o << "  \"scenario\": \"" << scenario << "\",\n";
   o << "  \"scheme\": \"" << scheme << "\",\n";
+  o << "  \"seed\": " << seed << ",\n";
+  o << "  \"overrides\": \"" << overrides << "\",\n";
   o << "  \"vehicles\": " << s.vehicles << ",\n";
   o << "  \"duration_s\": " << num(s.duration, "%.9g") << ",\n";
   o << "  \"convergence_time_s\": "

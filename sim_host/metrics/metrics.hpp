@@ -2,6 +2,7 @@
 // printed with its definition.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -53,7 +54,9 @@ Summary summarize(const RunLog& log, const MetricThresholds& th = {});
 
 // Human-readable summary, each figure with its definition.
 std::string format_summary(const Summary& s, const std::string& title);
-// Machine-readable summary (JSON, fixed formatting: identical runs give identical bytes).
-std::string summary_json(const Summary& s, const std::string& scenario, const std::string& scheme);
+// Machine-readable summary (JSON, fixed formatting: identical runs give identical bytes), with
+// the run's seed and the command-line overrides it ran with ("--duration 20 --seed 7", or "").
+std::string summary_json(const Summary& s, const std::string& scenario, const std::string& scheme,
+                         std::uint64_t seed, const std::string& overrides);
 
 }  // namespace auv::sim

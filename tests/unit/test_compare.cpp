@@ -92,7 +92,36 @@ TEST_CASE("compare writes the folder: every scheme's run and summary, the table,
   }
   REQUIRE(md.find("not available") == std::string::npos);
   REQUIRE(fs::exists(dir / "table.csv"));
-  REQUIRE(fs::exists(dir / "scenario.toml"));
+  // The kept scenario is the one that ran: its duration is the --duration override, and the
+  // summaries name the seed and the override.
+  const Scenario kept = load_scenario((dir / "scenario.toml").string());
+  const Scenario source = load_scenario(kPaper);
+  REQUIRE(kept.duration == 10);
+  REQUIRE(kept.seed == source.seed);
+  REQUIRE(kept.vehicles.size() == source.vehicles.size());
+  REQUIRE(slurp(dir / "scenario.toml").find("--duration 10") != std::string::npos);
+  const std::string json = slurp(dir / "astasmc" / "summary.json");
+  REQUIRE(json.find("\"seed\": " + std::to_string(source.seed) + ",") != std::string::npos);
+  REQUIRE(json.find("\"overrides\": \"--duration 10\"") != std::string::npos);
+}
+
+TEST_CASE("without overrides the results keep the scenario file as given") {
+  const fs::path dir = scratch("no_overrides");
+  CompareOptions o = quiet_compare(kPaper, dir);
+  o.schemes = {"backstepping"};
+  // A copy of the paper scenario with a short duration in the file itself.
+  std::string text = slurp(kPaper);
+  const std::size_t at = text.find("duration = 300.0");
+  REQUIRE(at != std::string::npos);
+  text.replace(at, 16, "duration = 5.0  ");
+  const fs::path file = dir / "short.toml";
+  std::ofstream(file) << text;
+  o.scenario_path = file.string();
+  std::ostringstream out, err;
+  REQUIRE(run_compare(o, out, err) == 0);
+  REQUIRE(slurp(dir / "scenario.toml") == text);
+  REQUIRE(slurp(dir / "backstepping" / "summary.json").find("\"overrides\": \"\"") !=
+          std::string::npos);
 }
 
 TEST_CASE("Same seed => identical table bytes; another seed changes the harder sea") {
@@ -185,7 +214,7 @@ TEST_CASE("summary.json reads back into the same table row") {
   s.duration = 20;
   const Summary sum = summarize(run_sil(s));
   const fs::path dir = scratch("roundtrip");
-  std::ofstream(dir / "summary.json") << summary_json(sum, s.name, s.scheme);
+  std::ofstream(dir / "summary.json") << summary_json(sum, s.name, s.scheme, s.seed, "");
   const SchemeRow back = read_summary_row((dir / "summary.json").string());
   const SchemeRow direct = row_from_summary("astasmc", sum);
   for (std::size_t c = 0; c < kMetricCount; ++c) {
@@ -235,6 +264,13 @@ TEST_CASE("Monte Carlo: command list, and the merge gives the median and worst o
     o.schemes = mc.base.schemes;
     std::ostringstream out, e;
     REQUIRE(run_compare(o, out, e) == 0);
+    // Each seed folder keeps the scenario as it ran (seed and duration) and says so.
+    const fs::path seed_dir = dir / ("seed_00" + std::to_string(11 + k));
+    const Scenario kept = load_scenario((seed_dir / "scenario.toml").string());
+    REQUIRE(kept.seed == static_cast<std::uint64_t>(11 + k));
+    REQUIRE(kept.duration == 30);
+    REQUIRE(slurp(seed_dir / "astasmc" / "summary.json")
+                .find("\"seed\": " + std::to_string(11 + k) + ",") != std::string::npos);
   }
   std::size_t seeds = 0;
   const std::vector<SchemeRow> rows = merge_directory(dir.string(), &seeds);
@@ -365,7 +401,7 @@ TEST_CASE("plant-rate box metrics count the time outside between samples and the
   // The figures survive the summary file the Monte Carlo merge reads back.
   const fs::path dir = scratch("plant_rate");
   const fs::path f = dir / "summary.json";
-  std::ofstream(f) << summary_json(s, "synthetic", "astasmc");
+  std::ofstream(f) << summary_json(s, "synthetic", "astasmc", 1, "");
   const SchemeRow r = read_summary_row(f.string());
   REQUIRE(r.values[kVelocityTimeOutside] == Approx(0.03));
   REQUIRE(r.values[kVelocityExcess] == Approx(5.0));
