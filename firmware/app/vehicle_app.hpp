@@ -117,6 +117,8 @@ class VehicleApp {
   void note_deadline_miss() { ++counters_.deadline_misses; }
   void note_send_timeout() { ++counters_.tx_timeouts; }
   void note_send_error() { ++counters_.tx_errors; }
+  // A reduced compute budget for the MPC layers (FormationController::set_solver_caps).
+  void set_solver_caps(std::uint16_t caps) { primary_.set_solver_caps(caps); }
 
   VehicleMode mode() const { return mode_; }
   const AppCounters& counters() const { return counters_; }

@@ -35,6 +35,7 @@ Status FormationController::configure(const ControllerConfig& config) {
   }
   configured_ = false;
   config_ = config;
+  configured_mpc_ = config.mpc;
   model_ = nominal_model(config.nominal);
   const ObserverSettings primary = observer_settings(config);
   ControllerConfig fallback_config = config;
@@ -91,6 +92,18 @@ Status FormationController::on_nav(const NavSolution& nav) {
   observer_.update(nav, applied_tau_);
   if (!fallback_shares_observer_) fallback_observer_.update(nav, applied_tau_);
   return Status::kOk;
+}
+
+void FormationController::set_solver_caps(std::uint16_t caps) {
+  auto cap = [caps](std::uint16_t configured) {
+    return caps == 0 || configured < caps ? configured : caps;
+  };
+  SolverSettings* layers[] = {&config_.mpc.position, &config_.mpc.velocity};
+  const SolverSettings* given[] = {&configured_mpc_.position, &configured_mpc_.velocity};
+  for (int k = 0; k < 2; ++k) {
+    layers[k]->max_sqp_iterations = cap(given[k]->max_sqp_iterations);
+    layers[k]->max_qp_iterations = cap(given[k]->max_qp_iterations);
+  }
 }
 
 Status FormationController::on_trajectory(const TrajectoryBroadcast& b) {

@@ -80,6 +80,9 @@ class FormationController {
   }
   // Force actually applied since the last call (what the thrusters delivered).
   void on_applied_force(const Vec5& tau) { applied_tau_ = tau; }
+  // A reduced compute budget: both MPC layers' outer and inner iteration caps at most `caps`
+  // from the next step on (0: the configured caps again). The fault campaign's solver_caps.
+  void set_solver_caps(std::uint16_t caps);
 
   // One control step at time t. Needs at least one navigation sample.
   Status step(time_us t, ControlOutput* out);
@@ -157,6 +160,7 @@ class FormationController {
   void rollout_kinematics(time_us t, const Vec5& nu_d, TrajectoryBroadcast* plan) const;
 
   ControllerConfig config_{};
+  MpcSettings configured_mpc_{};  // the caps set_solver_caps(0) restores
   Model model_{};
   bool configured_ = false;
   bool have_nav_ = false;

@@ -31,6 +31,9 @@ bool is_kind(const can::CanFrame& f, can::MessageKind want) {
 struct ExternalFirmware {
   static constexpr bool kInProcess = false;
   void set_faults(const FaultPlan*) {}  // (between processes the bus is not ours to filter)
+  // (nor the vehicles' programs ours to reach: their own loops see their own overruns)
+  void solver_caps(std::size_t, std::uint16_t) {}
+  void overrun(std::size_t) {}
   void set_time(time_us) {}
   void run(time_us) {}
 };
@@ -90,6 +93,9 @@ class InProcessFirmware {
     }
   }
   const std::vector<VehicleApp>& apps() const { return *apps_; }
+  void solver_caps(std::size_t i, std::uint16_t caps) { (*apps_)[i].set_solver_caps(caps); }
+  // The vehicle's step overran its period: what its driver's clock would report.
+  void overrun(std::size_t i) { (*apps_)[i].note_deadline_miss(); }
 
  private:
   // A frame held back by a broadcast_delay fault until `due`.
@@ -107,6 +113,7 @@ class InProcessFirmware {
     const FaultPlan* const* faults;
     std::vector<Held>* held;
     time_us control_period;
+    std::vector<can::CanFrame> reordered{};  // a broadcast held back until after the next
     hal::SendResult send(const can::CanFrame& f, std::uint64_t deadline_us) {
       const double t = static_cast<double>(*now) * 1e-6;
       if (hooks->drop_frame && hooks->drop_frame(vehicle, f, t)) {
@@ -122,11 +129,26 @@ class InProcessFirmware {
         if (is_kind(f, can::MessageKind::kTrajectory)) {
           const FaultPlan::BroadcastFate fate = (*faults)->peek_broadcast(vehicle, t);
           if (fate.copies == 0) return hal::SendResult::kSent;
+          if (fate.after_next) {  // every frame of it, after the next broadcast's last frame
+            for (int c = 0; c < fate.copies; ++c) reordered.push_back(f);
+            return hal::SendResult::kSent;
+          }
+          const bool last = f.len > 0 && (f.data[f.len - 1] & can::kTailEnd) != 0;
           if (fate.delay > 0) {
-            for (int c = 0; c < fate.copies; ++c) {
-              held->push_back(Held{*now + fate.delay * control_period, vehicle, f});
+            const time_us due = *now + fate.delay * control_period;
+            for (int c = 0; c < fate.copies; ++c) held->push_back(Held{due, vehicle, f});
+            if (last) {
+              for (const can::CanFrame& g : reordered) held->push_back(Held{due, vehicle, g});
+              reordered.clear();
             }
             return hal::SendResult::kSent;
+          }
+          if (last && !reordered.empty()) {
+            if (fate.copies > 1) (void)port->send(f, deadline_us);
+            const hal::SendResult r = port->send(f, deadline_us);
+            for (const can::CanFrame& g : reordered) (void)port->send(g, deadline_us);
+            reordered.clear();
+            return r;
           }
           if (fate.copies > 1) (void)port->send(f, deadline_us);
         }
@@ -221,6 +243,8 @@ class CanTransport final : public Transport {
   }
 
   void nav_done(time_us t) override { fw_.run(t); }
+  void solver_caps(std::size_t i, std::uint16_t caps) override { fw_.solver_caps(i, caps); }
+  void overrun(std::size_t i, time_us) override { fw_.overrun(i); }
 
   void control_step(time_us t, std::vector<StepOutcome>* out) override {
     step_of_stamp_[t] = res_.status.size();

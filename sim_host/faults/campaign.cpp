@@ -40,6 +40,12 @@ FaultSpec campaign_fault(FaultKind k, std::size_t v, double a, double b) {
       f.axis = 4;
       f.scale = 0.3;  // yaw at 30 %
       break;
+    case FaultKind::kSolverCaps:
+      f.iterations = 1;  // one linearisation, one Riccati factorisation per layer and step
+      break;
+    case FaultKind::kStepOverrun:
+      f.every = 2;  // every other step late
+      break;
     default:
       break;
   }
@@ -63,7 +69,8 @@ Measured run_one(const Scenario& s) {
 
 std::uint64_t injected(const FaultCounts& c) {
   return c.nav_withheld + c.nav_altered + c.broadcasts_lost + c.broadcasts_delayed +
-         c.broadcasts_duplicated + c.commands_lost + c.thruster_steps;
+         c.broadcasts_duplicated + c.commands_lost + c.thruster_steps + c.broadcasts_reordered +
+         c.capped_steps + c.overrun_steps;
 }
 
 CampaignRow measure(const Scenario& s, const Measured& m, const Measured& base, std::size_t vehicle,
@@ -88,6 +95,13 @@ CampaignRow measure(const Scenario& s, const Measured& m, const Measured& base, 
       if (st.mode == VehicleMode::kFallback) ++row.fallback_steps;
       if (st.mode == VehicleMode::kSafe) ++row.safe_steps;
       if (k > 0 && st.mode != m.r.status[k - 1][i].mode) ++row.mode_changes;
+      // solver_status: the layer's SolverStatus (scheme (b)), position | velocity << 4 (a).
+      const auto cap = static_cast<std::uint8_t>(SolverStatus::kIterationCap);
+      const bool mpc = st.scheme == static_cast<std::uint8_t>(Scheme::kHierarchicalDlmpc) ||
+                       st.scheme == static_cast<std::uint8_t>(Scheme::kConventionalDlmpc);
+      if (mpc && st.mode == VehicleMode::kRun &&
+          ((st.solver_status & 0x0F) == cap || (st.solver_status >> 4) == cap))
+        ++row.capped_solves;
     }
   }
   // Re-converged: from the first instant after the window from which the faulted vehicle's
@@ -102,6 +116,7 @@ CampaignRow measure(const Scenario& s, const Measured& m, const Measured& base, 
   }
   if (since < log.t.size()) row.reconverge_s = log.t[since] - fault_end;
   for (const VehicleApp& a : m.apps) {
+    row.deadline_misses += a.counters().deadline_misses;
     for (std::size_t r = 0; r < static_cast<std::size_t>(can::DropReason::kCount); ++r) {
       const auto reason = static_cast<can::DropReason>(r);
       const std::uint32_t n = a.decoder().drops()[reason];
@@ -118,7 +133,7 @@ std::vector<CampaignRow> run_campaign(const Scenario& base_in, const CampaignOpt
                                       bool progress) {
   std::vector<FaultKind> kinds = o.kinds;
   if (kinds.empty()) {
-    for (int k = 0; k <= static_cast<int>(FaultKind::kBusOff); ++k)
+    for (int k = 0; k <= static_cast<int>(FaultKind::kStepOverrun); ++k)
       kinds.push_back(static_cast<FaultKind>(k));
   }
   std::vector<CampaignRow> rows;
@@ -154,7 +169,8 @@ std::string campaign_markdown(const std::vector<CampaignRow>& rows) {
   o << "| scheme | fault | injected | NaN cmds | force viol. | vel. outside (s) | state outside "
        "(s) "
        "| mode changes | fallback / safe steps | re-converged after (s) | frames dropped by reason "
-       "|\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+       "| capped solves | deadline misses "
+       "|\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const CampaignRow& r : rows) {
     std::string drops;
     for (const auto& [reason, n] : r.drops) {
@@ -172,7 +188,7 @@ std::string campaign_markdown(const std::vector<CampaignRow>& rows) {
     o << "| " << r.scheme << " | " << r.fault << " | " << r.injected << " | " << r.nan_commands
       << " | " << r.force_violations << " | " << vel << " | " << st << " | " << r.mode_changes
       << " | " << r.fallback_steps << " / " << r.safe_steps << " | " << rec << " | " << drops
-      << " |\n";
+      << " | " << r.capped_solves << " | " << r.deadline_misses << " |\n";
   }
   return o.str();
 }

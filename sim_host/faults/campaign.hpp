@@ -35,6 +35,8 @@ struct CampaignRow {
   double reconverge_s = -1;                    // after the window's end; < 0: not by the end
   std::map<std::string, std::uint64_t> drops;  // firmware decoders' drops by reason
   std::uint64_t injected = 0;                  // samples / broadcasts / steps the fault touched
+  std::uint64_t capped_solves = 0;    // (step, vehicle) whose status says an MPC layer hit a cap
+  std::uint64_t deadline_misses = 0;  // the firmware's deadline_misses counters, all vehicles
 };
 
 // The default fault of each kind (the parameters the campaign uses) on vehicle v in [a, b).

@@ -49,12 +49,18 @@ const char* fault_kind_name(FaultKind k) {
       return "thruster_weak";
     case FaultKind::kBusOff:
       return "bus_off";
+    case FaultKind::kBroadcastReorder:
+      return "broadcast_reorder";
+    case FaultKind::kSolverCaps:
+      return "solver_caps";
+    case FaultKind::kStepOverrun:
+      return "step_overrun";
   }
   return "?";
 }
 
 bool parse_fault_kind(const std::string& name, FaultKind* out) {
-  for (int k = 0; k <= static_cast<int>(FaultKind::kBusOff); ++k) {
+  for (int k = 0; k <= static_cast<int>(FaultKind::kStepOverrun); ++k) {
     const auto kind = static_cast<FaultKind>(k);
     if (name == fault_kind_name(kind)) {
       *out = kind;
@@ -182,6 +188,10 @@ FaultPlan::BroadcastFate FaultPlan::peek_broadcast(std::size_t i, double t) cons
       case FaultKind::kBroadcastDuplicate:
         if (fate.copies > 0) fate.copies = 2;
         break;
+      case FaultKind::kBroadcastReorder:
+        // The window's first broadcast, third, ...: each goes out after the one that follows.
+        if ((k - step_index(f.start, control_period_)) % 2 == 0) fate.after_next = true;
+        break;
       default:
         break;
     }
@@ -196,6 +206,7 @@ FaultPlan::BroadcastFate FaultPlan::broadcast(std::size_t i, double t) {
   } else {
     if (fate.copies > 1) ++counts_.broadcasts_duplicated;
     if (fate.delay > 0) ++counts_.broadcasts_delayed;
+    if (fate.after_next) ++counts_.broadcasts_reordered;
   }
   return fate;
 }
@@ -220,6 +231,28 @@ FaultPlan::Vec5 FaultPlan::thrust(std::size_t i, double t, const Vec5& tau) {
   }
   if (faulty) ++counts_.thruster_steps;
   return out;
+}
+
+std::uint16_t FaultPlan::solver_caps(std::size_t i, double t) {
+  std::uint16_t caps = 0;
+  for (const FaultSpec& f : faults_) {
+    if (f.kind == FaultKind::kSolverCaps && f.vehicle == i && f.active(t)) {
+      caps = caps == 0 ? f.iterations : std::min(caps, f.iterations);
+    }
+  }
+  if (caps > 0) ++counts_.capped_steps;
+  return caps;
+}
+
+bool FaultPlan::step_overrun(std::size_t i, double t) {
+  for (const FaultSpec& f : faults_) {
+    if (f.kind == FaultKind::kStepOverrun && f.vehicle == i && f.active(t) &&
+        step_index(t - f.start, control_period_) % f.every == 0) {
+      ++counts_.overrun_steps;
+      return true;
+    }
+  }
+  return false;
 }
 
 }  // namespace auv::sim

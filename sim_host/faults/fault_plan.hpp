@@ -23,6 +23,9 @@ struct FaultCounts {
   std::uint64_t broadcasts_duplicated = 0;
   std::uint64_t commands_lost = 0;  // bus off: the command never reached the thrusters
   std::uint64_t thruster_steps = 0;
+  std::uint64_t broadcasts_reordered = 0;  // held back until after the next broadcast
+  std::uint64_t capped_steps = 0;          // control steps with the solver caps forced
+  std::uint64_t overrun_steps = 0;         // control steps whose command came a period late
 };
 
 class FaultPlan {
@@ -45,6 +48,9 @@ class FaultPlan {
   struct BroadcastFate {
     int copies = 1;
     std::uint32_t delay = 0;
+    // broadcast_reorder: held back and sent right after the vehicle's next broadcast that is
+    // not held back itself (so a receiver gets the newer plan first).
+    bool after_next = false;
   };
   BroadcastFate broadcast(std::size_t i, double t);
   // The same decision, not counted (for a transport that asks once per frame).
@@ -56,6 +62,11 @@ class FaultPlan {
   // The force vehicle i's thrusters deliver at t for the command tau, and whether its command
   // reaches them at all (bus off: zero force, the thruster controller's command timeout).
   Vec5 thrust(std::size_t i, double t, const Vec5& tau);
+
+  // The iteration caps forced on vehicle i's MPC layers at control time t (0: none), counted.
+  std::uint16_t solver_caps(std::size_t i, double t);
+  // Vehicle i's step at control time t ends after its period (its command comes late), counted.
+  bool step_overrun(std::size_t i, double t);
 
   const FaultCounts& counts() const { return counts_; }
 

@@ -24,11 +24,15 @@ enum class FaultKind : std::uint8_t {
   kThrusterStuck,       // axis `axis` delivers `value` (N or N.m) whatever is commanded
   kThrusterWeak,        // axis `axis` delivers `scale` x the command
   kBusOff,              // the vehicle's interface is silent: no navigation in, nothing out
+  kBroadcastReorder,    // broadcasts out of order: every other one goes out after the next
+  kSolverCaps,          // the MPC layers' iteration caps forced to `iterations`
+  kStepOverrun,         // one step in `every` ends after its period: its command comes late
 };
 
 inline constexpr const char* kFaultKindNames =
     "nav_dropout, nav_frozen, nav_nan, nav_jump, nav_bias, nav_delay, broadcast_loss, "
-    "broadcast_delay, broadcast_duplicate, thruster_stuck, thruster_weak, bus_off";
+    "broadcast_delay, broadcast_duplicate, thruster_stuck, thruster_weak, bus_off, "
+    "broadcast_reorder, solver_caps, step_overrun";
 
 const char* fault_kind_name(FaultKind k);
 bool parse_fault_kind(const std::string& name, FaultKind* out);
@@ -39,13 +43,14 @@ struct FaultSpec {
   double start = 0;         // s, the fault holds for start <= t < end
   double end = 0;
   Eigen::Matrix<double, 5, 1> magnitude = Eigen::Matrix<double, 5, 1>::Zero();  // jump, bias
-  std::uint32_t every = 1;   // nav_jump: one sample in `every`
+  std::uint32_t every = 1;   // nav_jump: one sample in `every`; step_overrun: one step in `every`
   std::uint32_t steps = 1;   // nav_delay (navigation periods), broadcast_delay (control periods)
   double probability = 1.0;  // broadcast_loss: per control step, a burst starts
   std::uint32_t burst = 1;   // broadcast_loss: consecutive broadcasts lost per burst
   int axis = 0;              // thruster faults: 0..4 = X Y Z M N
   double value = 0;          // thruster_stuck
   double scale = 1;          // thruster_weak
+  std::uint16_t iterations = 1;  // solver_caps: outer and inner caps of both MPC layers
 
   bool active(double t) const { return t >= start - 1e-9 && t < end - 1e-9; }
 };

@@ -67,6 +67,8 @@ RunLog run_fleet(const Scenario& s, Transport& transport, const LoopOptions& opt
   log.steps.reserve(total / ctrl_every + 1);
 
   std::vector<Vec5d> tau_hold(n, Vec5d::Zero());
+  std::vector<Vec5d> last_cmd(n, Vec5d::Zero());  // each vehicle's previous command
+  std::vector<std::uint16_t> caps(n, 0);
   std::vector<StepOutcome> outcome(n);
   Progress progress(options.progress, s, options.label);
   transport.start(ref);
@@ -90,14 +92,27 @@ RunLog run_fleet(const Scenario& s, Transport& transport, const LoopOptions& opt
     }
 
     if (control) {
+      for (std::size_t i = 0; i < n; ++i) {
+        const std::uint16_t c = faults.solver_caps(i, t);
+        if (c != caps[i]) transport.solver_caps(i, c);
+        caps[i] = c;
+      }
       std::fill(outcome.begin(), outcome.end(), StepOutcome{});
       transport.control_step(t_us, &outcome);
       std::vector<VehicleSample> row(n);
       const ReferenceSample r = helix_reference(ref, static_cast<real_t>(t));
       for (std::size_t i = 0; i < n; ++i) {
-        tau_hold[i] = faults.thrust(i, t, outcome[i].tau_cmd);
+        // A step that overran its period: its command reaches the thrusters a period late, so
+        // over this period they still deliver the previous step's.
+        const bool late = faults.step_overrun(i, t);
+        if (late) transport.overrun(i, t_us);
+        tau_hold[i] = faults.thrust(i, t, late ? last_cmd[i] : outcome[i].tau_cmd);
+        last_cmd[i] = outcome[i].tau_cmd;
         row[i] = fleet.sample(i, t, r, outcome[i].tau_cmd, tau_hold[i], outcome[i].diag);
-        transport.applied(i, row[i].tau_applied);
+        // What the vehicle takes as applied is its own command inside the force box (it has no
+        // thrust measurement: a thruster fault or a late command is not seen), as the CAN
+        // SIL's firmware does.
+        transport.applied(i, fleet.plant(i).saturate(outcome[i].tau_cmd));
       }
       log.t.push_back(t);
       log.steps.push_back(std::move(row));

@@ -11,8 +11,11 @@
 //   every nav period:  transport.deliver_nav(i, sample) for each vehicle (unless dropped or
 //                      withheld by a fault; a fault may alter the sample),
 //                      then transport.nav_done(t) if t is not a control instant
-//   every control period: transport.control_step(t, commands); the thruster faults turn each
-//                      command into the force delivered; record; transport.applied(i, ..)
+//   every control period: transport.solver_caps(i, ..) where a solver_caps fault starts or
+//                      ends; transport.control_step(t, commands); a step_overrun fault makes a
+//                      command late (transport.overrun(i, t); the thrusters deliver the previous
+//                      step's command this period); the thruster faults turn each command into
+//                      the force delivered; record; transport.applied(i, ..)
 //   plant step with the held (delivered) forces
 // and transport.start() before the first tick, transport.finish() after the last.
 #pragma once
@@ -53,8 +56,15 @@ class Transport {
   virtual void nav_done(time_us /*t*/) {}
   // Every vehicle steps at t on what it has received; out->size() is the fleet size.
   virtual void control_step(time_us t, std::vector<StepOutcome>* out) = 0;
-  // The force vehicle i's actuators produced from its command (after saturation).
+  // The force vehicle i takes as applied: its command inside the force box (no thrust
+  // measurement, so thruster faults and late commands stay unseen, as in the firmware).
   virtual void applied(std::size_t /*vehicle*/, const Vec5d& /*tau_applied*/) {}
+  // Faults inside a vehicle (solver_caps, step_overrun), which a transport passes on where it
+  // can reach the vehicle's program (in this process): the MPC iteration caps in force from
+  // this control step on (0: the configured ones), called when they change; and a step at t
+  // that ended after its period (the driver's clock would tell the app: a deadline miss).
+  virtual void solver_caps(std::size_t /*vehicle*/, std::uint16_t /*caps*/) {}
+  virtual void overrun(std::size_t /*vehicle*/, time_us /*t*/) {}
   // After the last tick (t: its time).
   virtual void finish(time_us /*t*/) {}
 

@@ -96,6 +96,11 @@ class InProcessTransport final : public Transport {
       }
       for (std::size_t j = 0; j < n; ++j) {
         if (!(s_.adjacency[j][b.sender] > 0) || faults_->bus_off(j, t_s)) continue;
+        // What a vehicle's decoder lets through: a plan not newer than the last one received
+        // from that sender (a repeat, or one overtaken by its successor) is dropped as stale.
+        if (heard_stamp_[j][b.sender].first && b.plan.stamp <= heard_stamp_[j][b.sender].second)
+          continue;
+        heard_stamp_[j][b.sender] = {true, b.plan.stamp};
         controllers_[j].on_trajectory(b.plan);
         const NeighbourSet& ns = controllers_[j].config().neighbours;
         for (std::uint8_t k = 0; k < ns.count; ++k) {
@@ -122,7 +127,19 @@ class InProcessTransport final : public Transport {
       } else {
         const FaultPlan::BroadcastFate fate = faults_->broadcast(i, t_s);
         for (int copy = 0; copy < fate.copies; ++copy) {
-          pending_.push_back(Pending{step_ + 1 + fate.delay, i, c.plan});
+          const Pending p{step_ + 1 + fate.delay, i, c.plan};
+          if (fate.after_next) {
+            reordered_[i].push_back(p);
+          } else {
+            pending_.push_back(p);
+          }
+        }
+        if (!fate.after_next) {  // the ones held back go right after this one
+          for (Pending p : reordered_[i]) {
+            p.due = step_ + 1 + fate.delay;
+            pending_.push_back(p);
+          }
+          reordered_[i].clear();
         }
       }
       (*out)[i].tau_cmd = c.command.tau.cast<double>();
@@ -134,6 +151,9 @@ class InProcessTransport final : public Transport {
 
   void applied(std::size_t i, const Vec5d& tau_applied) override {
     controllers_[i].on_applied_force(tau_applied.cast<real_t>());
+  }
+  void solver_caps(std::size_t i, std::uint16_t caps) override {
+    controllers_[i].set_solver_caps(caps);
   }
 
  private:
@@ -147,6 +167,13 @@ class InProcessTransport final : public Transport {
     TrajectoryBroadcast plan;
   };
   std::vector<Pending> pending_;
+  // Per sender: broadcasts held back by a broadcast_reorder fault until its next broadcast.
+  std::vector<std::vector<Pending>> reordered_ =
+      std::vector<std::vector<Pending>>(s_.vehicles.size());
+  // Per receiver and sender: the stamp of the last plan delivered.
+  std::vector<std::vector<std::pair<bool, time_us>>> heard_stamp_ =
+      std::vector<std::vector<std::pair<bool, time_us>>>(
+          s_.vehicles.size(), std::vector<std::pair<bool, time_us>>(s_.vehicles.size()));
   std::uint64_t step_ = 0;
   time_us prev_t_ = 0;  // the previous control instant (the receive clock of its broadcasts)
   std::vector<NeighbourLiveness> links_ = std::vector<NeighbourLiveness>(controllers_.size());

@@ -140,6 +140,13 @@ std::vector<FaultSpec> read_faults(const std::string& file, const toml::node& fa
         f.axis = static_cast<int>(r.integer("axis", 0, 4));
         f.scale = r.in_range("scale", 0.0, 1.0);
         break;
+      case FaultKind::kSolverCaps:
+        if (r.has("iterations"))
+          f.iterations = static_cast<std::uint16_t>(r.integer("iterations", 1, 100));
+        break;
+      case FaultKind::kStepOverrun:
+        if (r.has("every")) f.every = static_cast<std::uint32_t>(r.integer("every", 1, 100000));
+        break;
       default:
         break;
     }

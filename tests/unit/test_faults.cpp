@@ -7,6 +7,7 @@
 #include <sstream>
 #include <string>
 
+#include "sim_host/can_sil/can_sil_runner.hpp"
 #include "sim_host/faults/campaign.hpp"
 #include "sim_host/faults/fault_plan.hpp"
 #include "sim_host/runner/sil_runner.hpp"
@@ -216,4 +217,92 @@ TEST_CASE("fault campaign subset: 0 NaN commands, 0 force-limit violations, re-c
   // NaN navigation cannot be encoded (the simulator's encoder refuses it as a navigation
   // computer's must): the vehicle sees a dropout and goes safe until it is back.
   REQUIRE(rows[1].safe_steps > 0);
+}
+
+TEST_CASE(
+    "broadcast_reorder, solver_caps, step_overrun: the in-process and the CAN SIL give the same "
+    "run, and each does what it says") {
+  Scenario s = load_scenario(kPaper);
+  s.duration = 8.0;
+  s.scheme = "hierarchical_dlmpc";
+  validate_scenario(s);
+  const double a = 3.0, b = 5.0;
+  for (FaultKind kind :
+       {FaultKind::kBroadcastReorder, FaultKind::kSolverCaps, FaultKind::kStepOverrun}) {
+    Scenario f = s;
+    f.faults = {campaign_fault(kind, 1, a, b)};
+    INFO(fault_kind_name(kind));
+    const RunLog in_process = run_sil(f);
+    std::vector<VehicleApp> apps;
+    InProcessHooks hooks;
+    hooks.apps_out = &apps;
+    const CanSilResult can = run_can_sil_inprocess(f, CanSilOptions{}, hooks);
+    REQUIRE(can.log.t.size() == in_process.t.size());
+    for (std::size_t k = 0; k < can.log.t.size(); ++k) {
+      for (std::size_t i = 0; i < s.vehicles.size(); ++i) {
+        const VehicleSample& x = in_process.steps[k][i];
+        const VehicleSample& y = can.log.steps[k][i];
+        INFO("t = " << can.log.t[k] << ", vehicle " << i + 1);
+        REQUIRE(x.eta == y.eta);
+        REQUIRE(x.tau_cmd == y.tau_cmd);
+        REQUIRE(x.tau_applied == y.tau_applied);
+        for (int c = 0; c < 5; ++c) {
+          REQUIRE(std::isfinite(y.tau_cmd[c]));
+          REQUIRE(std::fabs(y.tau_applied[c]) <= s.tau_max[c]);
+        }
+      }
+    }
+    const std::uint64_t window_steps = 20;  // (b - a) / h
+    switch (kind) {
+      case FaultKind::kBroadcastReorder: {
+        // Every other broadcast of vehicle 2 in the window arrives after its successor and is
+        // dropped as stale by each listener; nothing else is dropped.
+        REQUIRE(can.faults.broadcasts_reordered == window_steps / 2);
+        std::uint32_t stale = 0, total = 0;
+        for (const VehicleApp& app : apps) {
+          stale += app.decoder().drops()[can::DropReason::kStale];
+          total += app.decoder().drops().total();
+        }
+        std::size_t listeners = 0;
+        for (std::size_t j = 0; j < s.vehicles.size(); ++j) listeners += s.adjacency[j][1] > 0;
+        REQUIRE(listeners > 0);
+        REQUIRE(stale == listeners * window_steps / 2);
+        REQUIRE(total == stale);
+        break;
+      }
+      case FaultKind::kSolverCaps:
+        // One linearisation, one factorisation per layer: at most 2 QP iterations in all, and
+        // the command still finite and inside the box (checked above).
+        REQUIRE(can.faults.capped_steps == window_steps);
+        for (std::size_t k = 0; k < can.log.t.size(); ++k) {
+          const StepDiagnostics& d = can.log.steps[k][1].diag;
+          if (can.log.t[k] >= a - 1e-9 && can.log.t[k] < b - 1e-9) {
+            INFO("t = " << can.log.t[k]);
+            REQUIRE(d.iterations <= 2);
+          }
+        }
+        break;
+      case FaultKind::kStepOverrun: {
+        // Every other step late: over its period the thrusters still deliver the previous
+        // step's command; the firmware counts each as a deadline miss.
+        REQUIRE(can.faults.overrun_steps == window_steps / 2);
+        REQUIRE(apps[1].counters().deadline_misses == window_steps / 2);
+        std::size_t late = 0;
+        for (std::size_t k = 1; k < can.log.t.size(); ++k) {
+          const double t = can.log.t[k];
+          const VehicleSample& v = can.log.steps[k][1];
+          const Vec5d prev = can.log.steps[k - 1][1].tau_cmd;
+          if (t >= a - 1e-9 && t < b - 1e-9 &&
+              static_cast<int>(std::lround((t - a) / 0.1)) % 2 == 0) {
+            REQUIRE(v.tau_applied == prev.cwiseMax(-s.tau_max).cwiseMin(s.tau_max));
+            if (!(v.tau_cmd == prev)) ++late;
+          }
+        }
+        REQUIRE(late > 0);  // (the late command differed from the one delivered)
+        break;
+      }
+      default:
+        break;
+    }
+  }
 }
