@@ -6,12 +6,15 @@
 Reads <folder>/<scheme>/run.csv for every scheme that ran (schemes marked "not available in
 this build" have no run.csv and are listed as such) and writes <folder>/figures/*.png:
 
-  fig04_disturbance_estimation.png  ||tau_d - tau_d_hat|| per AUV (schemes with an observer)
+  fig04_disturbance_estimation.png  ||tau_d - tau_d_hat|| per AUV, body-frame force error in
+                                    N and N m (schemes with an observer; the earth-frame
+                                    ||e_i3|| of docs/metrics.md is auv_observers' Figure 4)
   fig05_x.png ... fig09_psi.png     states x, y, z, theta, psi per AUV, one panel per scheme
   fig10_u.png ... fig14_r.png       velocities u, v, w, q, r (dashed: the velocity box)
   fig15_trajectories_3d.png         3-D trajectories and the reference slots
   fig16_tracking_errors.png         |p_i - p_ir| per AUV
-  fig17_auv1_forces.png             AUV 1's forces X, Y, Z and moments M, N, schemes overlaid
+  fig17_auv1_forces.png             AUV 1's forces X, Y, Z and moments M, N, schemes overlaid:
+                                    the whole run and the first 30 s (the transient) enlarged
 
 Exit status 3 if matplotlib/numpy cannot be imported (the caller prints the table anyway).
 Uses Debian's python3-matplotlib and python3-numpy only.
@@ -129,14 +132,16 @@ def main(argv):
     observed = [s for s in schemes
                 if any(np.any(runs[s][f"taudhat{c}_1"] != 0) for c, _ in TAU)]
     if observed:
-        fig, axes = panels(len(observed), "Lumped-disturbance estimation error ||tau_d - tau_d_hat||")
+        fig, axes = panels(len(observed),
+                           "Lumped-disturbance estimation error ||tau_d - tau_d_hat|| (body frame)")
         for ax, s in zip(axes, observed):
             r = runs[s]
             for i in range(vehicles(r)):
                 err = np.sqrt(sum((r[f"taud{c}_{i+1}"] - r[f"taudhat{c}_{i+1}"]) ** 2 for c, _ in TAU))
                 ax.semilogy(r["t"], np.maximum(err, 1e-6), color=AUV_COLOURS[i], label=f"AUV{i+1}")
             ax.set_title(label(s)); ax.set_xlabel("t (s)"); ax.grid(True, alpha=0.3)
-        axes[0].set_ylabel("||e_i3||"); axes[0].legend(fontsize=8)
+        # Euclidean norm over the five body-frame components: N (X, Y, Z) and N m (M, N) mixed.
+        axes[0].set_ylabel("||tau_d - tau_d_hat|| (N, N m)"); axes[0].legend(fontsize=8)
         save(fig, folder, "fig04_disturbance_estimation.png", written)
 
     # Figures 5-9: poses; 10-14: velocities.
@@ -189,19 +194,29 @@ def main(argv):
     axes[0].set_ylabel("|p_i - p_ir| (m)  (dotted: 0.2 m band)"); axes[0].legend(fontsize=8)
     save(fig, folder, "fig16_tracking_errors.png", written)
 
-    # Figure 17: AUV 1's commanded forces and moments, schemes overlaid.
-    fig, axes = plt.subplots(5, 1, figsize=(9, 11), sharex=True)
-    fig.suptitle("Control forces and moments of AUV 1")
+    # Figure 17: AUV 1's commanded forces and moments, schemes overlaid. Left the whole run,
+    # right the first 30 s: the transient, where the schemes differ in smoothness, is a sliver
+    # of the 300 s axis otherwise.
+    zoom = 30.0
+    fig, axes = plt.subplots(5, 2, figsize=(14, 11), sharex="col",
+                             gridspec_kw={"width_ratios": [1.0, 1.3]})
+    fig.suptitle(f"Control forces and moments of AUV 1 (right: the first {zoom:.0f} s)")
     for k, (key, ylabel) in enumerate(TAU):
-        ax = axes[k]
-        for j, s in enumerate(schemes):
-            ax.plot(runs[s]["t"], runs[s][f"tau{key}_1"], lw=0.9,
-                    color=COLOUR.get(s, AUV_COLOURS[(j + 4) % len(AUV_COLOURS)]), label=label(s))
-        if tau_max:
-            for sg in (1, -1):
-                ax.axhline(sg * tau_max[k], color="k", ls=":", lw=0.8)
-        ax.set_ylabel(ylabel); ax.grid(True, alpha=0.3)
-    axes[0].legend(fontsize=8); axes[-1].set_xlabel("t (s)")
+        for col in range(2):
+            ax = axes[k][col]
+            for j, s in enumerate(schemes):
+                t = runs[s]["t"]
+                sel = t <= zoom if col == 1 else np.ones_like(t, dtype=bool)
+                ax.plot(t[sel], runs[s][f"tau{key}_1"][sel], lw=0.9 if col == 0 else 1.1,
+                        color=COLOUR.get(s, AUV_COLOURS[(j + 4) % len(AUV_COLOURS)]), label=label(s))
+            if tau_max:
+                for sg in (1, -1):
+                    ax.axhline(sg * tau_max[k], color="k", ls=":", lw=0.8)
+            ax.grid(True, alpha=0.3)
+        axes[k][0].set_ylabel(ylabel)
+        axes[k][1].set_xlim(0.0, zoom)
+    axes[0][1].legend(fontsize=8)
+    axes[-1][0].set_xlabel("t (s)"); axes[-1][1].set_xlabel("t (s), first 30 s")
     save(fig, folder, "fig17_auv1_forces.png", written)
 
     if not quiet:

@@ -22,7 +22,7 @@ set(AUV_TEST_LIBS_test_protocol auv_dbc)
 set(AUV_TEST_LIBS_test_bus_replay auv_hal)
 set(AUV_TEST_LIBS_test_faults auv_fault_campaign)
 foreach(t astasmc cli closed_loop compare conventional_dlmpc dlmpc harder_sea heap_guard observer
-          paper_config plant scenario)
+          paper_config plant scenario in_box_limit)
   set(AUV_TEST_LIBS_test_${t} auv_sim)
 endforeach()
 # Tests that run the auv_sil executable.

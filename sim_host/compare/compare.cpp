@@ -17,6 +17,7 @@
 
 #include "firmware/control/formation_controller.hpp"
 #include "firmware/control/scheme.hpp"
+#include "sim_host/compare/in_box_limit.hpp"
 #include "sim_host/compare/input_checks.hpp"
 #include "sim_host/compare/summary_reader.hpp"
 #include "sim_host/metrics/metrics.hpp"
@@ -109,10 +110,21 @@ int run_compare(const CompareOptions& o, std::ostream& out, std::ostream& err) {
   for (std::size_t k = 0; bad.empty() && k < schemes.size(); ++k) {
     bad = check_controller_configs(base, schemes[k]);
   }
+  // The in-box limit beside the scenario, if one was computed (auv_min_time -o).
+  std::vector<LimitRow> limits;
+  if (bad.empty()) {
+    try {
+      limits = read_limit_file(limit_file_for(o.scenario_path));
+    } catch (const std::exception& e) {
+      bad = e.what();
+    }
+  }
   if (!bad.empty()) {
     err << "error: " << bad << "\n";
     return kExitBadInput;
   }
+  const std::vector<double> limit_times =
+      limits.empty() ? std::vector<double>{} : vehicle_limits(base, limits);
   const fs::path dir = o.folder.empty() ? fs::path(o.out_root) / base.name : fs::path(o.folder);
   std::error_code ec;
   fs::create_directories(dir, ec);
@@ -144,7 +156,8 @@ int run_compare(const CompareOptions& o, std::ostream& out, std::ostream& err) {
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     total_wall += wall;
-    const Summary sum = summarize(log);
+    Summary sum = summarize(log);
+    sum.vehicle_limit_time = limit_times;
     if (!write_run_csv((sdir / "run.csv").string(), log)) {
       err << "error: cannot write " << (sdir / "run.csv").string() << "\n";
       return 4;

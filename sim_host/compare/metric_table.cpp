@@ -45,6 +45,14 @@ const MetricInfo kInfo[kMetricCount] = {
     {"lyapunov_violations", "Lyapunov viol.",
      "scheme (a): (step, vehicle) at which (16') or (23') was not met or a layer fell back",
      "%.0f"},
+    {"limit_ratio", "conv. / in-box limit",
+     "median over vehicles (Monte Carlo: over seeds and vehicles) of each vehicle's own "
+     "convergence time / its in-box limit (auv_min_time: the minimum time into the band inside "
+     "the same boxes; sim_host/scenarios/limits/); \"-\": limit not computed for this plant",
+     "%.2f"},
+    {"fleet_limit_ratio", "conv. / fleet limit",
+     "convergence time / the largest in-box limit over the vehicles (\"-\": not known for all)",
+     "%.2f"},
 };
 
 std::string fmt(const char* f, double v) {
@@ -107,7 +115,32 @@ SchemeRow row_from_summary(const std::string& scheme, const Summary& s) {
   v[kStateTimeOutside] = s.state_time_outside;
   v[kLyapunovViolations] =
       s.lyapunov_checked > 0 ? static_cast<double>(s.lyapunov_violations) : std::nan("");
+  v[kLimitRatio] = v[kFleetLimitRatio] = std::nan("");
+  const std::size_t n = s.vehicle_limit_time.size();
+  if (n > 0 && n == s.vehicle_convergence_time.size()) {
+    double slowest = 0;
+    bool all = true;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double lim = s.vehicle_limit_time[i];
+      if (!(lim > 0)) {  // NaN: unknown for this vehicle
+        all = false;
+        continue;
+      }
+      slowest = std::max(slowest, lim);
+      const double t = s.vehicle_convergence_time[i];
+      r.limit_ratios.push_back(t < 0 ? kNever : t / lim);
+    }
+    v[kLimitRatio] = median_ratio(r.limit_ratios);
+    if (all) v[kFleetLimitRatio] = v[kConvergenceTime] / slowest;
+  }
   return r;
+}
+
+double median_ratio(std::vector<double> ratios) {
+  if (ratios.empty()) return std::nan("");
+  std::sort(ratios.begin(), ratios.end());
+  const std::size_t m = ratios.size() / 2;
+  return ratios.size() % 2 == 1 ? ratios[m] : 0.5 * (ratios[m - 1] + ratios[m]);
 }
 
 SchemeRow unavailable_row(const std::string& scheme, const std::string& why) {
@@ -267,6 +300,13 @@ SchemeRow merge_rows(const std::string& scheme, const std::vector<SchemeRow>& pe
     std::sort(v.begin(), v.end());
     m.values[c] = v[(v.size() - 1) / 2];
     m.worst[c] = v.back();
+  }
+  for (const SchemeRow* r : ok) {
+    m.limit_ratios.insert(m.limit_ratios.end(), r->limit_ratios.begin(), r->limit_ratios.end());
+  }
+  if (!m.limit_ratios.empty()) {
+    m.values[kLimitRatio] = median_ratio(m.limit_ratios);
+    m.worst[kLimitRatio] = *std::max_element(m.limit_ratios.begin(), m.limit_ratios.end());
   }
   return m;
 }

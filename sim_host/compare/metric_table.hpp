@@ -31,6 +31,8 @@ enum MetricColumn : std::size_t {
   kVelocityExcess,       // %, largest (|nu| - nu_max) / nu_max at the plant rate
   kStateTimeOutside,     // s, at the plant rate, summed over vehicles
   kLyapunovViolations,   // count, scheme (a) only
+  kLimitRatio,           // median over vehicles of (own convergence time / own in-box limit)
+  kFleetLimitRatio,      // convergence time / the slowest vehicle's in-box limit
   kMetricCount
 };
 
@@ -52,6 +54,9 @@ struct SchemeRow {
   std::vector<double> values = std::vector<double>(kMetricCount, 0.0);
   std::vector<double> worst;  // Monte Carlo only: worst over seeds (values = median)
   std::size_t samples = 1;    // Monte Carlo: number of seeds merged
+  // Per vehicle (and, merged, per seed and vehicle): convergence time / in-box limit
+  // (infinity: that vehicle never converged). Empty when no limit is known.
+  std::vector<double> limit_ratios;
 };
 
 SchemeRow row_from_summary(const std::string& scheme, const Summary& s);
@@ -68,8 +73,12 @@ std::string table_csv(const std::vector<SchemeRow>& rows);
 // Terminal view: the paper's Table 3 beside ours, then the other metrics.
 std::string table_terminal(const std::vector<SchemeRow>& rows, const std::string& title);
 
+// The median of the ratios (mean of the two middle values for an even count), NaN if empty.
+double median_ratio(std::vector<double> ratios);
+
 // Monte Carlo: median (lower median for an even count) and worst (largest; "never" is the
-// worst convergence time) of each metric over the available rows of one scheme.
+// worst convergence time) of each metric over the available rows of one scheme; the limit
+// ratio is the median over every (seed, vehicle) ratio instead (median_ratio).
 SchemeRow merge_rows(const std::string& scheme, const std::vector<SchemeRow>& per_seed);
 
 }  // namespace auv::sim

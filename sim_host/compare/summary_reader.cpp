@@ -179,6 +179,22 @@ SchemeRow read_summary_row(const std::string& path) {
   s.state_time_outside = number("state_time_outside_s");
   s.lyapunov_checked = static_cast<long>(number("lyapunov_checked"));
   s.lyapunov_violations = static_cast<long>(number("lyapunov_violations"));
+  // Per-vehicle times (null: never converged / limit unknown); the limit is optional.
+  auto times = [&](const std::string& key, double null_value, std::vector<double>* out) {
+    auto it = obj.find(key);
+    if (it == obj.end()) return;
+    if (it->second.kind != Value::kArray) {
+      throw std::runtime_error(path + ": '" + key + "' must be an array");
+    }
+    for (const Value& v : it->second.items) {
+      if (v.kind != Value::kNull && v.kind != Value::kNumber) {
+        throw std::runtime_error(path + ": '" + key + "' must hold numbers or null");
+      }
+      out->push_back(v.kind == Value::kNull ? null_value : v.number);
+    }
+  };
+  times("vehicle_convergence_time_s", -1.0, &s.vehicle_convergence_time);
+  times("vehicle_limit_time_s", std::nan(""), &s.vehicle_limit_time);
   return row_from_summary(scheme.text, s);
 }
 

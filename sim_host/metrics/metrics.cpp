@@ -192,6 +192,14 @@ std::string summary_json(const Summary& s, const std::string& scenario, const st
     o << (i ? ", " : "") << (t < 0 ? "null" : num(t, "%.9g"));
   }
   o << "],\n";
+  if (!s.vehicle_limit_time.empty()) {
+    o << "  \"vehicle_limit_time_s\": [";
+    for (std::size_t i = 0; i < s.vehicle_limit_time.size(); ++i) {
+      const double t = s.vehicle_limit_time[i];
+      o << (i ? ", " : "") << (std::isnan(t) ? "null" : num(t, "%.9g"));
+    }
+    o << "],\n";
+  }
   o << "  \"tracked_vehicle\": " << (s.thresholds.tracked_vehicle + 1) << ",\n";
   o << "  \"tracked_mean_error_m\": "
     << (s.tracked_mean_error < 0 ? "null" : num(s.tracked_mean_error, "%.9g")) << ",\n";

@@ -21,6 +21,10 @@ struct Summary {
   double duration = 0;
   double convergence_time = -1;                  // s; < 0: never converged
   std::vector<double> vehicle_convergence_time;  // per vehicle, same rule on its own errors
+  // Per vehicle, the in-box limit of the scenario (sim_host/compare/in_box_limit.hpp), NaN where
+  // it is not known; empty when no limit file was consulted. Not computed from the run: the
+  // comparison fills it so the summary carries both sides of the ratio.
+  std::vector<double> vehicle_limit_time;
   double tracked_mean_error = -1;     // mean of e_3 over t >= steady_from (m); < 0: no AUV 3
   double rms_position_error = 0;      // sqrt(mean_i,t e_i^2) over the whole run (m)
   double steady_max_error = 0;        // max_i,t e_i over t >= steady_from (m)

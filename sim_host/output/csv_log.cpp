@@ -20,6 +20,7 @@ bool write_run_csv(const std::string& path, const RunLog& log) {
     for (const char* c : kEta) std::fprintf(f, ",%s_%zu", c, i);
     for (const char* c : kNu) std::fprintf(f, ",%s_%zu", c, i);
     for (const char* c : kTau) std::fprintf(f, ",tau%s_%zu", c, i);
+    for (const char* c : kTau) std::fprintf(f, ",tauapp%s_%zu", c, i);
     for (const char* c : kEta) std::fprintf(f, ",%sr_%zu", c, i);
     for (const char* c : kEta) std::fprintf(f, ",e%s_%zu", c, i);
     std::fprintf(f, ",epos_%zu", i);
@@ -38,6 +39,7 @@ bool write_run_csv(const std::string& path, const RunLog& log) {
       put(v.eta);
       put(v.nu);
       put(v.tau_cmd);
+      put(v.tau_applied);
       put(v.eta_ref);
       put(v.eta_error);
       std::fprintf(f, ",%.9g", v.position_error);

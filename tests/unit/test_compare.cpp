@@ -139,6 +139,8 @@ TEST_CASE("The harder sea runs for every scheme and the table has every column")
     REQUIRE(f[2] == "1");  // every scheme ran
     for (std::size_t c = 0; c < kMetricCount; ++c) {
       INFO(f[0] << " " << metric_info(c).key);
+      // The limit ratios exist where a limit file covers the plant (test_in_box_limit).
+      if (c == kLimitRatio || c == kFleetLimitRatio) continue;
       // Only scheme (a) has the Lyapunov constraints (16'), (23') to check.
       const bool exists = c != kLyapunovViolations || f[0] == "hierarchical_dlmpc";
       REQUIRE(f[6 + c].empty() == !exists);
@@ -252,6 +254,8 @@ TEST_CASE("Monte Carlo: command list, and the merge gives the median and worst o
       std::vector<double> v = {per[0].values[c], per[1].values[c], per[2].values[c]};
       std::sort(v.begin(), v.end());
       INFO(m.scheme << " " << metric_info(c).key);
+      // Merged over every (seed, vehicle) instead: test_in_box_limit.
+      if (c == kLimitRatio) continue;
       if (std::isnan(v[0])) continue;
       REQUIRE((m.values[c] == v[1] || (std::isinf(v[1]) && std::isinf(m.values[c]))));
       REQUIRE((m.worst[c] == v[2] || (std::isinf(v[2]) && std::isinf(m.worst[c]))));

@@ -84,8 +84,9 @@ class SmoothPlant {
 
 class MinTimeTnlp : public Ipopt::TNLP {
  public:
-  MinTimeTnlp(const Scenario& s, std::size_t i, const MinTimeOptions& o, MinTimeResult* out)
-      : o_(o), spec_(plant_spec(s, i)), plant_(spec_, o.sign_smoothing), out_(out) {
+  MinTimeTnlp(const Scenario& s, std::size_t i, const MinTimeOptions& o, const WarmStart* warm,
+              MinTimeResult* out)
+      : o_(o), spec_(plant_spec(s, i)), plant_(spec_, o.sign_smoothing), warm_(warm), out_(out) {
     const ControllerConfig c = controller_config(s, i);
     slot_.ref = c.reference;
     slot_.offset = c.offset.cast<double>();
@@ -136,10 +137,12 @@ class MinTimeTnlp : public Ipopt::TNLP {
         hi[5 + k] = nu_max_[k];
       }
     }
+    // Forces are optimised as shares of tau_max: hundreds of newtons against metres and
+    // metres per second leave the limited-memory Hessian badly scaled otherwise.
     for (int iv = 0; iv < n_int_; ++iv) {
       for (int k = 0; k < kU; ++k) {
-        xl[ui(iv) + k] = -tau_max_[k];
-        xu[ui(iv) + k] = tau_max_[k];
+        xl[ui(iv) + k] = -1.0;
+        xu[ui(iv) + k] = 1.0;
       }
     }
     for (Ipopt::Index r = 0; r < kX * n_int_; ++r) gl[r] = gu[r] = 0.0;
@@ -156,6 +159,10 @@ class MinTimeTnlp : public Ipopt::TNLP {
 
   bool get_starting_point(Ipopt::Index, bool, Ipopt::Number* x, bool, Ipopt::Number*,
                           Ipopt::Number*, Ipopt::Index, bool, Ipopt::Number*) override {
+    if (warm_ != nullptr && warm_->t.size() >= 2) {
+      warm_start(x);
+      return true;
+    }
     // Straight line to where the slot will be at a guessed arrival time, at a speed the box
     // allows, then the slot itself over the hold window.
     const double v = 0.7 * nu_max_.head<3>().norm();
@@ -194,6 +201,40 @@ class MinTimeTnlp : public Ipopt::TNLP {
       for (int k = 0; k < kU; ++k) x[ui(iv) + k] = 0.0;
     }
     return true;
+  }
+
+  // The given trajectory, interpolated at the nodes of its own arrival time and clipped into
+  // the boxes (IPOPT starts from a point inside the variable bounds anyway).
+  void warm_start(Ipopt::Number* x) const {
+    const WarmStart& w = *warm_;
+    const double T = std::clamp(w.arrival, 0.5, 300.0);
+    x[0] = T;
+    auto locate = [&](double t, double* a) {
+      const auto it = std::upper_bound(w.t.begin(), w.t.end(), t);
+      std::size_t k = it == w.t.begin() ? 0 : static_cast<std::size_t>(it - w.t.begin()) - 1;
+      k = std::min(k, w.t.size() - 2);
+      *a = std::clamp((t - w.t[k]) / (w.t[k + 1] - w.t[k]), 0.0, 1.0);
+      return k;
+    };
+    for (int nd = 0; nd <= n_int_; ++nd) {
+      double a = 0;
+      const std::size_t k = locate(node_time(T, nd), &a);
+      PlantState st;
+      st.eta = (1 - a) * w.x[k].eta + a * w.x[k + 1].eta;
+      st.eta[4] = w.x[k].eta[4] + a * wrap_angle(w.x[k + 1].eta[4] - w.x[k].eta[4]);
+      st.nu = (1 - a) * w.x[k].nu + a * w.x[k + 1].nu;
+      if (nd == 0) st = x0_;
+      st.eta[2] = std::clamp(st.eta[2], z_min_, z_max_);
+      st.eta[3] = std::clamp(st.eta[3], -theta_max_, theta_max_);
+      for (int c = 0; c < 5; ++c) st.nu[c] = std::clamp(st.nu[c], -nu_max_[c], nu_max_[c]);
+      const Vec10 p = pack(st);
+      for (int c = 0; c < kX; ++c) x[xi(nd) + c] = p[c];
+    }
+    for (int iv = 0; iv < n_int_; ++iv) {
+      double a = 0;
+      const std::size_t k = locate(0.5 * (node_time(T, iv) + node_time(T, iv + 1)), &a);
+      for (int c = 0; c < kU; ++c) x[ui(iv) + c] = std::clamp(w.tau[k][c] / tau_max_[c], -1.0, 1.0);
+    }
   }
 
   bool eval_f(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number& f) override {
@@ -293,7 +334,7 @@ class MinTimeTnlp : public Ipopt::TNLP {
       for (int r = 0; r < kX; ++r) {
         val[e++] = -jac(r, 0);
         for (int c = 0; c < kX; ++c) val[e++] = -jac(r, 1 + c);
-        for (int c = 0; c < kU; ++c) val[e++] = -jac(r, 1 + kX + c);
+        for (int c = 0; c < kU; ++c) val[e++] = -jac(r, 1 + kX + c) * tau_max_[c];
         val[e++] = 1.0;
       }
     }
@@ -342,7 +383,9 @@ class MinTimeTnlp : public Ipopt::TNLP {
   double node_time(double T, int nd) const { return node_time(T, nd, K_, M_, o_.hold); }
   double interval(double T, int iv) const { return iv < K_ ? T / K_ : o_.hold / M_; }
   Vec10 node(const Ipopt::Number* x, int nd) const { return Eigen::Map<const Vec10>(x + xi(nd)); }
-  Vec5d force(const Ipopt::Number* x, int iv) const { return Eigen::Map<const Vec5d>(x + ui(iv)); }
+  Vec5d force(const Ipopt::Number* x, int iv) const {
+    return Eigen::Map<const Vec5d>(x + ui(iv)).cwiseProduct(tau_max_);
+  }
   Vec10 shoot(double T, int iv, const Vec10& x, const Vec5d& u) const {
     return plant_.flow(node_time(T, iv), x, u, interval(T, iv), o_.substeps);
   }
@@ -350,6 +393,7 @@ class MinTimeTnlp : public Ipopt::TNLP {
   MinTimeOptions o_;
   PlantSpec spec_;
   SmoothPlant plant_;
+  const WarmStart* warm_;
   MinTimeResult* out_;
   Slot slot_;
   PlantState x0_;
@@ -377,17 +421,33 @@ const char* status_text(Ipopt::ApplicationReturnStatus s) {
 
 }  // namespace
 
-MinTimeResult solve_min_time(const Scenario& s, std::size_t vehicle, const MinTimeOptions& o) {
+WarmStart warm_start_from_run(const RunLog& log, std::size_t vehicle, double arrival) {
+  WarmStart w;
+  w.arrival = arrival;
+  for (std::size_t k = 0; k < log.t.size(); ++k) {
+    const VehicleSample& v = log.steps[k][vehicle];
+    w.t.push_back(log.t[k]);
+    PlantState x;
+    x.eta = v.eta;
+    x.nu = v.nu;
+    w.x.push_back(x);
+    w.tau.push_back(v.tau_applied);
+  }
+  return w;
+}
+
+MinTimeResult solve_min_time(const Scenario& s, std::size_t vehicle, const MinTimeOptions& o,
+                             const WarmStart* warm) {
   MinTimeResult r;
-  Ipopt::SmartPtr<Ipopt::TNLP> nlp = new MinTimeTnlp(s, vehicle, o, &r);
+  Ipopt::SmartPtr<Ipopt::TNLP> nlp = new MinTimeTnlp(s, vehicle, o, warm, &r);
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   app->Options()->SetIntegerValue("print_level", o.verbose ? 5 : 0);
   app->Options()->SetStringValue("sb", "yes");
   app->Options()->SetStringValue("hessian_approximation", "limited-memory");
   app->Options()->SetStringValue("mu_strategy", "adaptive");
-  app->Options()->SetNumericValue("tol", 1e-7);
+  app->Options()->SetNumericValue("tol", o.tolerance);
   app->Options()->SetNumericValue("constr_viol_tol", 1e-8);
-  app->Options()->SetNumericValue("acceptable_tol", 1e-5);
+  app->Options()->SetNumericValue("acceptable_tol", o.acceptable_tolerance);
   app->Options()->SetIntegerValue("max_iter", o.max_iterations);
   if (app->Initialize() != Ipopt::Solve_Succeeded) {
     r.status = "IPOPT did not initialise";

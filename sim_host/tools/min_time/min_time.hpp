@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "sim_host/plant/plant.hpp"
+#include "sim_host/runner/run_log.hpp"
 #include "sim_host/scenario/scenario.hpp"
 
 namespace auv::sim {
@@ -30,6 +31,8 @@ struct MinTimeOptions {
   double band_position = 0.2;    // m (docs/metrics.md)
   double band_angle = 0.05;      // rad
   int max_iterations = 3000;
+  double tolerance = 1e-7;             // IPOPT tol (scaled KKT error)
+  double acceptable_tolerance = 1e-5;  // IPOPT acceptable_tol (15 iterations in a row)
   bool verbose = false;
 };
 
@@ -44,7 +47,21 @@ struct MinTimeResult {
   int transit_intervals = 0;
 };
 
-MinTimeResult solve_min_time(const Scenario& s, std::size_t vehicle, const MinTimeOptions& o);
+// A starting point for IPOPT: a trajectory of the same vehicle that reaches the band, e.g. a
+// closed-loop SIL run of a controller (warm_start_from_run). Without one the solver starts from
+// a straight line, on which IPOPT often stalls for the vehicles far from their slot.
+struct WarmStart {
+  double arrival = 0;         // s: when the trajectory is in the band for good
+  std::vector<double> t;      // sample instants, increasing, covering [0, arrival + hold]
+  std::vector<PlantState> x;  // true state at t
+  std::vector<Vec5d> tau;     // force applied on [t[k], t[k+1])
+};
+
+// Vehicle `vehicle` of a SIL run (RunLog of sim_host/runner), arriving at `arrival`.
+WarmStart warm_start_from_run(const RunLog& log, std::size_t vehicle, double arrival);
+
+MinTimeResult solve_min_time(const Scenario& s, std::size_t vehicle, const MinTimeOptions& o,
+                             const WarmStart* warm = nullptr);
 
 // Re-simulates the result's forces on the true plant (plant_spec: sign(nu) disturbance, RK4 with
 // the same substeps) and reports the largest deviations from the returned trajectory and how far
