@@ -97,6 +97,7 @@ class MinTimeTnlp : public Ipopt::TNLP {
     z_min_ = s.z_min;
     z_max_ = s.z_max;
     theta_max_ = s.theta_max;
+    force_unit_ = o.scale_forces ? Vec5d::Ones() : tau_max_;
     K_ = o.intervals;
     M_ = o.hold_intervals;
     n_int_ = K_ + M_;
@@ -141,8 +142,8 @@ class MinTimeTnlp : public Ipopt::TNLP {
     // metres per second leave the limited-memory Hessian badly scaled otherwise.
     for (int iv = 0; iv < n_int_; ++iv) {
       for (int k = 0; k < kU; ++k) {
-        xl[ui(iv) + k] = -1.0;
-        xu[ui(iv) + k] = 1.0;
+        xl[ui(iv) + k] = -force_unit_[k];
+        xu[ui(iv) + k] = force_unit_[k];
       }
     }
     for (Ipopt::Index r = 0; r < kX * n_int_; ++r) gl[r] = gu[r] = 0.0;
@@ -233,7 +234,9 @@ class MinTimeTnlp : public Ipopt::TNLP {
     for (int iv = 0; iv < n_int_; ++iv) {
       double a = 0;
       const std::size_t k = locate(0.5 * (node_time(T, iv) + node_time(T, iv + 1)), &a);
-      for (int c = 0; c < kU; ++c) x[ui(iv) + c] = std::clamp(w.tau[k][c] / tau_max_[c], -1.0, 1.0);
+      for (int c = 0; c < kU; ++c) {
+        x[ui(iv) + c] = std::clamp(w.tau[k][c] / tau_max_[c], -1.0, 1.0) * force_unit_[c];
+      }
     }
   }
 
@@ -334,7 +337,7 @@ class MinTimeTnlp : public Ipopt::TNLP {
       for (int r = 0; r < kX; ++r) {
         val[e++] = -jac(r, 0);
         for (int c = 0; c < kX; ++c) val[e++] = -jac(r, 1 + c);
-        for (int c = 0; c < kU; ++c) val[e++] = -jac(r, 1 + kX + c) * tau_max_[c];
+        for (int c = 0; c < kU; ++c) val[e++] = -jac(r, 1 + kX + c) * tau_max_[c] / force_unit_[c];
         val[e++] = 1.0;
       }
     }
@@ -384,7 +387,7 @@ class MinTimeTnlp : public Ipopt::TNLP {
   double interval(double T, int iv) const { return iv < K_ ? T / K_ : o_.hold / M_; }
   Vec10 node(const Ipopt::Number* x, int nd) const { return Eigen::Map<const Vec10>(x + xi(nd)); }
   Vec5d force(const Ipopt::Number* x, int iv) const {
-    return Eigen::Map<const Vec5d>(x + ui(iv)).cwiseProduct(tau_max_);
+    return Eigen::Map<const Vec5d>(x + ui(iv)).cwiseProduct(tau_max_).cwiseQuotient(force_unit_);
   }
   Vec10 shoot(double T, int iv, const Vec10& x, const Vec5d& u) const {
     return plant_.flow(node_time(T, iv), x, u, interval(T, iv), o_.substeps);
@@ -398,6 +401,7 @@ class MinTimeTnlp : public Ipopt::TNLP {
   Slot slot_;
   PlantState x0_;
   Vec5d nu_max_, tau_max_;
+  Vec5d force_unit_;  // optimisation variable = force_unit * tau / tau_max
   double z_min_ = 0, z_max_ = 0, theta_max_ = 0;
   int K_ = 0, M_ = 0, n_int_ = 0;
 };

@@ -31,6 +31,9 @@ struct MinTimeOptions {
   double band_position = 0.2;    // m (docs/metrics.md)
   double band_angle = 0.05;      // rad
   int max_iterations = 3000;
+  // Optimise the forces as shares of tau_max (better conditioned for the limited-memory Hessian
+  // on most vehicles; on some IPOPT certifies the optimum only in newtons).
+  bool scale_forces = true;
   double tolerance = 1e-7;             // IPOPT tol (scaled KKT error)
   double acceptable_tolerance = 1e-5;  // IPOPT acceptable_tol (15 iterations in a row)
   bool verbose = false;

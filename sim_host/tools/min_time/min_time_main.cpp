@@ -71,6 +71,10 @@ int main(int argc, char** argv) {
   app.add_option("--tol", o.tolerance, "IPOPT tol")->check(CLI::Range(1e-12, 1.0));
   app.add_option("--acceptable-tol", o.acceptable_tolerance, "IPOPT acceptable_tol")
       ->check(CLI::Range(1e-12, 1.0));
+  bool newtons = false;
+  app.add_flag("--forces-in-newtons", newtons,
+               "Optimise the forces in N and N m from the start (default: as shares of tau_max "
+               "first, in N where IPOPT stalls)");
   app.add_option("--warm-start", warm_scheme,
                  "Start IPOPT from this scheme's closed-loop run of the vehicle, or 'none' "
                  "(a straight line)");
@@ -79,6 +83,7 @@ int main(int argc, char** argv) {
                  "<scenario dir>/limits/<stem>.csv)");
   app.add_flag("-v,--verbose", o.verbose, "IPOPT's iteration log");
   CLI11_PARSE(app, argc, argv);
+  o.scale_forces = !newtons;
   if (seeds > 0 && seed >= 0) {
     std::fprintf(stderr, "auv_min_time: --seed and --seeds: give one of them\n");
     return 2;
@@ -118,8 +123,8 @@ int main(int argc, char** argv) {
           "# %s, seed %lld: minimum time into the band (0.2 m / 0.05 rad, held %.1f s), "
           "K = %d, warm start %s\n",
           path.c_str(), sd, o.hold, o.intervals, warm_scheme.c_str());
-      std::printf("%-7s %10s %10s %-12s %12s %12s %12s\n", "vehicle", "t_min (s)", "start (s)",
-                  "status", "defect", "nu excess", "band excess");
+      std::printf("%-7s %10s %10s %-12s %-8s %12s %12s %12s\n", "vehicle", "t_min (s)", "run (s)",
+                  "status", "start", "defect", "nu excess", "band excess");
       RunLog warm_log;
       Summary warm_sum;
       if (warm_scheme != "none") {
@@ -136,10 +141,24 @@ int main(int argc, char** argv) {
         const bool use_warm = warm_scheme != "none" && warm_sum.vehicle_convergence_time[i] > 0 &&
                               warm_sum.vehicle_convergence_time[i] + o.hold < warm_log.t.back();
         if (use_warm) ws = warm_start_from_run(warm_log, i, warm_sum.vehicle_convergence_time[i]);
-        const MinTimeResult r = solve_min_time(s, i, o, use_warm ? &ws : nullptr);
+        // Where IPOPT stalls (iteration limit), the next start / scaling is tried and the first
+        // solved answer kept (each a local optimum, like any other).
+        MinTimeResult r;
+        std::string how;
+        for (int attempt = o.scale_forces ? 0 : 2; attempt < 4 && !r.solved; ++attempt) {
+          MinTimeOptions oa = o;
+          oa.scale_forces = attempt < 2;
+          const bool from_run = attempt % 2 == 0;
+          if (from_run && !use_warm) continue;
+          MinTimeResult a = solve_min_time(s, i, oa, from_run ? &ws : nullptr);
+          if (a.solved || r.x.empty()) {
+            r = std::move(a);
+            how = std::string(from_run ? "run" : "line") + (oa.scale_forces ? "" : ",N");
+          }
+        }
         const MinTimeCheck c = min_time_check(s, i, r, o);
-        std::printf("AUV%-4zu %10.2f %10.2f %-12s %12.2e %12.2e %12.2e\n", i + 1, r.time,
-                    use_warm ? ws.arrival : 0.0, r.status.c_str(), c.state_defect,
+        std::printf("AUV%-4zu %10.2f %10.2f %-12s %-8s %12.2e %12.2e %12.2e\n", i + 1, r.time,
+                    use_warm ? ws.arrival : 0.0, r.status.c_str(), how.c_str(), c.state_defect,
                     c.velocity_excess, c.band_excess);
         std::fflush(stdout);
         all = all && r.solved;
