@@ -16,13 +16,15 @@ target_link_options(auv_no_heap INTERFACE
 set(AUV_TEST_LIBS_test_angles auv_core)
 set(AUV_TEST_LIBS_test_model auv_core)
 set(AUV_TEST_LIBS_test_reference auv_core)
+set(AUV_TEST_LIBS_test_path auv_core)
+set(AUV_TEST_LIBS_test_offset_schedule auv_core)
 set(AUV_TEST_LIBS_test_virtual_laws auv_core)
 set(AUV_TEST_LIBS_test_hal auv_hal_linux auv_canhub_server)
 set(AUV_TEST_LIBS_test_protocol auv_dbc)
 set(AUV_TEST_LIBS_test_bus_replay auv_hal)
 set(AUV_TEST_LIBS_test_faults auv_fault_campaign)
 foreach(t astasmc cli closed_loop compare conventional_dlmpc dlmpc harder_sea heap_guard observer
-          paper_config plant scenario in_box_limit)
+          paper_config plant scenario mission_scenario in_box_limit)
   set(AUV_TEST_LIBS_test_${t} auv_sim)
 endforeach()
 # Tests that run the auv_sil executable.

@@ -198,19 +198,26 @@ void VehicleApp::apply(const can::Decoded& m, time_us now) {
 // A new virtual-leader helix: validated before use; a refused one is counted and the last good
 // reference stays in force (the controller is not touched).
 void VehicleApp::apply_leader_reference(const HelixParams& helix) {
-  if (std::memcmp(&helix, &config_.controller.reference, sizeof(HelixParams)) == 0) {
+  const ReferencePath& now = config_.controller.reference;
+  if (now.kind == PathKind::kHelix && std::memcmp(&helix, &now.helix, sizeof(HelixParams)) == 0) {
     return;  // unchanged (it is repeated periodically): do not reset the controller
   }
   if (validate(helix) != Status::kOk) {
     ++counters_.references_rejected;
     return;
   }
-  ControllerConfig c = config_.controller;
-  c.reference = helix;
-  if (primary_.configure(c) == Status::kOk) {
-    config_.controller = c;
-  } else {
+  // Swapped in place rather than on a copy of the configuration (which would put a whole
+  // ControllerConfig, route segments and all, on the MCU's stack): a helix only touches the
+  // path's kind and helix, so those two are what a refusal restores.
+  ReferencePath& ref = config_.controller.reference;
+  const PathKind old_kind = ref.kind;
+  const HelixParams old_helix = ref.helix;
+  ref.kind = PathKind::kHelix;
+  ref.helix = helix;
+  if (primary_.configure(config_.controller) != Status::kOk) {
     ++counters_.references_rejected;
+    ref.kind = old_kind;
+    ref.helix = old_helix;
     (void)primary_.configure(config_.controller);  // keep the old reference
   }
   have_nav_ = false;  // configure() forgot the navigation sample

@@ -7,7 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "firmware/reference/helix.hpp"
+#include "firmware/reference/path.hpp"
 #include "sim_host/runner/fleet.hpp"
 #include "sim_host/runner/sil_runner.hpp"
 
@@ -71,7 +71,7 @@ std::string limit_fingerprint(const Scenario& s, std::size_t vehicle) {
   const ControllerConfig c = controller_config(s, vehicle);
   h.add_all(c.offset);
   for (double t : {0.0, 7.3, 31.7, 120.0}) {
-    const ReferenceSample r = helix_reference(c.reference, static_cast<real_t>(t));
+    const ReferenceSample r = reference_at(c.reference, static_cast<real_t>(t));
     h.add_all(r.eta);
     h.add_all(r.eta_dot);
   }

@@ -31,7 +31,7 @@ ControllerConfig controller_config(const Scenario& s, std::size_t i) {
   c.nominal.rigid_mass = static_cast<real_t>(s.rigid_mass);
   c.nominal.z_g = static_cast<real_t>(s.z_g);
   c.nominal.z_b = static_cast<real_t>(s.z_b);
-  c.reference = helix_params(s);
+  c.reference = reference_path(s);
   c.offset = to_real(s.vehicles[i].offset);
 
   FormationGraph g;
@@ -44,6 +44,18 @@ ControllerConfig controller_config(const Scenario& s, std::size_t i) {
   }
   if (neighbours_of(g, static_cast<std::uint8_t>(i), &c.neighbours) != Status::kOk) {
     throw std::runtime_error("invalid formation graph for vehicle " + std::to_string(i + 1));
+  }
+  // Formation changes: this vehicle's new offset and its neighbour slots' relative offsets.
+  const std::vector<FormationChangeSpec>& changes = s.mission.changes;
+  c.offset_changes.count = static_cast<std::uint8_t>(changes.size());
+  for (std::size_t k = 0; k < changes.size() && k < kMaxFormationChanges; ++k) {
+    OffsetChange& oc = c.offset_changes.change[k];
+    oc.start = static_cast<real_t>(changes[k].time);
+    oc.duration = static_cast<real_t>(changes[k].duration);
+    oc.offset = to_real(changes[k].offsets[i]);
+    for (std::uint8_t n = 0; n < c.neighbours.count; ++n) {
+      oc.relative[n] = to_real(changes[k].offsets[i] - changes[k].offsets[c.neighbours.index[n]]);
+    }
   }
   c.limits.nu_max = to_real(s.nu_max);
   c.limits.tau_max = to_real(s.tau_max);
@@ -77,7 +89,7 @@ class InProcessTransport final : public Transport {
     }
   }
 
-  void start(const HelixParams&) override {}  // the reference is part of the configuration
+  void start(const ReferencePath&) override {}  // the reference is part of the configuration
   void deliver_nav(std::size_t i, const NavSolution& nav) override { controllers_[i].on_nav(nav); }
 
   void control_step(time_us t, std::vector<StepOutcome>* out) override {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "firmware/core/math.hpp"
+#include "firmware/reference/path.hpp"
 #include "sim_host/compare/in_box_limit.hpp"
 #include "sim_host/metrics/metrics.hpp"
 #include "sim_host/runner/sil_runner.hpp"
@@ -82,7 +83,7 @@ void check_solution(const Scenario& s, std::size_t i, const MinTimeOptions& o,
 
   // Not faster than going straight at the largest speed the linear velocity box allows.
   const ControllerConfig cfg = controller_config(s, i);
-  const ReferenceSample ref = helix_reference(cfg.reference, static_cast<real_t>(r.time));
+  const ReferenceSample ref = reference_at(cfg.reference, static_cast<real_t>(r.time));
   const Vec5d slot = ref.eta.cast<double>() + cfg.offset.cast<double>();
   const double dist = (slot.head<3>() - s.vehicles[i].eta0.head<3>()).norm();
   CHECK(r.time >= (dist - o.band_position) / s.nu_max.head<3>().norm());
