@@ -1,7 +1,7 @@
 # SIL over CAN: the simulator as a bus participant, the vehicle files it configures the
 # firmware with, and the host library the CAN tests link (protocol tools + HAL Linux backends +
 # firmware application).
-add_library(auv_can_host STATIC can_sil_runner.cpp vehicle_file.cpp)
+add_library(auv_can_host STATIC can_sil_runner.cpp firmware_processes.cpp vehicle_file.cpp)
 target_link_libraries(auv_can_host PUBLIC auv_sim auv_dbc auv_hal_linux auv_canhub_server)
 target_compile_options(auv_can_host PRIVATE -Wall -Wextra -Werror -Wshadow)
 

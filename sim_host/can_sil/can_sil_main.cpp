@@ -16,9 +16,7 @@
 // --check-equivalence also runs the in-process run_sil() and exits 5 unless the CAN run equals
 // it bit for bit. Writes the summary (as auv_sil) and, with --log, a candump -l log.
 #include <signal.h>
-#include <spawn.h>
 #include <stdlib.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -31,13 +29,12 @@
 
 #include "hal/linux/bus_spec.hpp"
 #include "sim_host/can_sil/can_sil_runner.hpp"
+#include "sim_host/can_sil/firmware_processes.hpp"
 #include "sim_host/can_sil/vehicle_file.hpp"
 #include "sim_host/metrics/metrics.hpp"
 #include "sim_host/runner/sil_runner.hpp"
 #include "sim_host/scenario/scenario.hpp"
 #include "sim_host/tools/can_hub/hub_server.hpp"
-
-extern char** environ;
 
 namespace {
 
@@ -87,8 +84,11 @@ int main(int argc, char** argv) {
   cli.add_option("--vehicle-interface", vehicle_iface,
                  "CAN interface the vehicle files name (default: the --bus interface)");
   cli.add_flag("--check-equivalence", check, "Exit 5 unless equal to run_sil() bit for bit");
-  cli.add_option("--step-timeout", step_timeout, "Wait for force commands at most (s)")
-      ->capture_default_str();
+  cli.add_option("--step-timeout", step_timeout,
+                 "Wait for a firmware's force command at most (s, wall clock); then it is "
+                 "declared dead (killed if it hangs) and the run goes on without it")
+      ->capture_default_str()
+      ->check(CLI::Range(0.001, 3600.0));
   cli.add_option("--inject", inject,
                  "T@FRAME: put a raw frame (cansend syntax) on the bus at mission time T (s)");
   cli.add_flag("-q,--quiet", quiet, "Print only errors and the check result");
@@ -106,12 +106,22 @@ int main(int argc, char** argv) {
     return 2;
   }
   signal(SIGPIPE, SIG_IGN);
+  const bool node_faults =
+      auv::sim::FaultPlan(s.faults, s.seed, s.vehicles.size(), s.nav_period, s.control_period)
+          .has_node_faults();
+  if (node_faults && bus_spec != "inprocess" && spawn.empty()) {
+    std::cerr << "error: " << scenario_path
+              << ": [[faults]] node_kill / node_stop need the simulator to own the firmware "
+                 "processes: add --spawn-firmware PATH (or --bus inprocess)\n";
+    return 2;
+  }
 
   auv::sim::CanSilOptions opt;
   opt.frame_mode = classic ? auv::can::FrameMode::kClassic : auv::can::FrameMode::kFd;
   opt.log_path = log_path;
   opt.step_timeout_s = step_timeout;
   opt.progress = !quiet && isatty(STDERR_FILENO);
+  opt.log_nodes = !quiet;
   const bool inprocess = bus_spec == "inprocess";
   auv::hal::BusSpec bus;
   std::string bus_error;
@@ -157,7 +167,7 @@ int main(int argc, char** argv) {
 
   volatile bool hub_stop = false;
   std::thread hub;
-  std::vector<pid_t> children;
+  std::unique_ptr<auv::sim::FirmwareProcesses> children;
   std::string spawn_dir;  // the vehicle files of the spawned firmware processes
   const auto wall0 = std::chrono::steady_clock::now();
   auv::sim::CanSilResult result;
@@ -181,19 +191,19 @@ int main(int argc, char** argv) {
           spawn_dir = tmpl;
           const std::vector<std::string> files =
               auv::sim::write_vehicle_files(s, spawn_dir, file_opt);
+          std::vector<std::vector<std::string>> argv;
           for (const std::string& file : files) {
             std::vector<std::string> args = {spawn, "--config", file, "--lockstep"};
             if (bus.kind == auv::hal::BusKind::kHub) args.insert(args.end(), {"--bus", bus_spec});
             if (quiet) args.push_back("--quiet");
-            std::vector<char*> argv_c;
-            for (std::string& a : args) argv_c.push_back(a.data());
-            argv_c.push_back(nullptr);
-            pid_t pid = 0;
-            if (posix_spawn(&pid, spawn.c_str(), nullptr, nullptr, argv_c.data(), environ) != 0) {
-              throw std::runtime_error("cannot start " + spawn);
-            }
-            children.push_back(pid);
+            argv.push_back(args);
           }
+          children = std::make_unique<auv::sim::FirmwareProcesses>(argv);
+          for (std::size_t i = 0; i < files.size(); ++i) {
+            std::string err;
+            if (!children->start(i, &err)) throw std::runtime_error(err);
+          }
+          opt.processes = children.get();
         }
         result = auv::sim::run_can_sil(s, opened, opt);
       };
@@ -204,15 +214,23 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << "\n";
     rc = 3;
-    for (pid_t p : children) kill(p, SIGTERM);
   }
-  for (pid_t p : children) {
-    int status = 0;
-    waitpid(p, &status, 0);
-    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-      std::cerr << "error: a firmware process (pid " << p << ") failed\n";
-      if (rc == 0) rc = 4;
+  // Every firmware process exits on the end flag; one that has not within 5 s is killed
+  // (bounded: a stopped or hung process cannot hang the simulator).
+  if (children) {
+    for (std::size_t i : children->finish(rc == 0 ? 5.0 : 0.0)) {
+      if (rc != 0) continue;
+      std::cerr << "error: vehicle " << i + 1 << "'s firmware process failed ("
+                << children->how_ended(i) << ")\n";
+      rc = 4;
     }
+    children.reset();
+  }
+  if (rc == 0 && result.nodes.deaths > 0) {
+    std::cerr << "error: " << result.nodes.deaths
+              << " firmware(s) died outside the scenario's node faults (the run completed "
+                 "without them)\n";
+    rc = 4;
   }
   hub_stop = true;
   if (hub.joinable()) hub.join();
@@ -222,7 +240,7 @@ int main(int argc, char** argv) {
     }
     rmdir(spawn_dir.c_str());
   }
-  if (rc != 0) return rc;
+  if (rc == 3) return rc;
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
 
@@ -247,13 +265,28 @@ int main(int argc, char** argv) {
       }
     }
   }
+  if (!quiet && !result.node_events.empty()) {
+    const auto& c = result.nodes;
+    std::cout << "  node events: stops " << c.stops << ", continues " << c.resumes << ", kills "
+              << c.kills << ", watchdog kills " << c.watchdog_kills << ", restarts "
+              << c.restarts << ", found dead " << c.deaths << "; steps without a command "
+              << c.missed_commands << " (zero force)\n";
+  }
+  if (rc != 0) return rc;
   if (check) {
-    const std::string diff = compare_runs(auv::sim::run_sil(s), result.log);
+    // With node faults the reference is the in-process CAN SIL (run_sil() has no firmware to
+    // stop); it emulates them the way the processes behave.
+    const bool nodes = node_faults;
+    const auv::sim::RunLog ref =
+        nodes ? auv::sim::run_can_sil_inprocess(s, auv::sim::CanSilOptions{}).log
+              : auv::sim::run_sil(s);
+    const char* what = nodes ? "the in-process CAN SIL" : "the in-process run_sil()";
+    const std::string diff = compare_runs(ref, result.log);
     if (!diff.empty()) {
-      std::cout << "equivalence: DIFFERENT from the in-process run: " << diff << "\n";
+      std::cout << "equivalence: DIFFERENT from " << what << ": " << diff << "\n";
       return 5;
     }
-    std::cout << "equivalence: identical to the in-process run_sil() bit for bit ("
+    std::cout << "equivalence: identical to " << what << " bit for bit ("
               << result.log.t.size() << " steps x " << s.vehicles.size() << " vehicles)\n";
   }
   return 0;

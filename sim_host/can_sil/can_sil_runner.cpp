@@ -1,5 +1,6 @@
 #include "sim_host/can_sil/can_sil_runner.hpp"
 
+#include <cstdio>
 #include <map>
 #include <memory>
 #include <stdexcept>
@@ -10,6 +11,7 @@
 #include "hal/bus_contract.hpp"
 #include "hal/linux/linux_clock.hpp"
 #include "hal/mem/mem_bus.hpp"
+#include "sim_host/can_sil/firmware_processes.hpp"
 #include "sim_host/can_sil/vehicle_file.hpp"
 #include "sim_host/runner/fleet_loop.hpp"
 
@@ -27,12 +29,26 @@ bool is_kind(const can::CanFrame& f, can::MessageKind want) {
 }
 
 // Firmware that runs elsewhere (other processes, another computer): nothing to run here; the
-// simulator waits for its frames on the wall clock.
+// simulator waits for its frames on the wall clock. If the simulator owns the processes it can
+// stop, continue, kill and restart them (node faults) and see one that ended.
 struct ExternalFirmware {
   static constexpr bool kInProcess = false;
+  FirmwareProcesses* processes = nullptr;
+  double signal_timeout_s = 2.0;
   void set_faults(const FaultPlan*) {}  // (between processes the bus is not ours to filter)
   void set_time(time_us) {}
   void run(time_us) {}
+  bool can_control() const { return processes != nullptr; }
+  bool stop(std::size_t i) { return processes->stop(i, signal_timeout_s); }
+  void resume(std::size_t i) { processes->resume(i); }
+  void kill(std::size_t i) {
+    if (processes != nullptr) processes->kill(i);
+  }
+  bool restart(std::size_t i, std::string* error) { return processes->start(i, error); }
+  bool exited(std::size_t i) { return processes != nullptr && !processes->running(i); }
+  std::string how_ended(std::size_t i) const {
+    return processes != nullptr ? processes->how_ended(i) : "";
+  }
 };
 
 // Every vehicle's firmware in this process, one port each on an in-memory bus, each under the
@@ -48,15 +64,17 @@ class InProcessFirmware {
     const std::size_t n = s.vehicles.size();
     ports_.reserve(n);
     drivers_.reserve(n);
+    state_.assign(n, NodeState::kRunning);
     for (std::size_t i = 0; i < n; ++i) {
-      const Status st = (*apps_)[i].init(app_config(s, i, mode));
+      configs_.push_back(app_config(s, i, mode));
+      const Status st = (*apps_)[i].init(configs_[i]);
       if (st != Status::kOk) {
         throw std::runtime_error("vehicle " + std::to_string(i + 1) +
                                  ": firmware rejected its configuration: " + to_string(st));
       }
       ports_.push_back(VehiclePort{&bus_->port(i), &hooks, i, &now_, &faults_, &held_,
                                    micros(s.control_period)});
-      drivers_.emplace_back((*apps_)[i], ports_.back());
+      drivers_.push_back(std::make_unique<LockstepDriver<VehiclePort>>((*apps_)[i], ports_.back()));
     }
   }
 
@@ -76,20 +94,40 @@ class InProcessFirmware {
       }
     }
     held_.resize(kept);
-    for (std::size_t i = 0; i < ports_.size(); ++i) {
-      can::CanFrame f;
-      while (ports_[i].receive(&f, 0) == hal::RecvResult::kFrame) {
-        // A silent interface receives nothing but the lockstep trigger (the simulator's own
-        // navigation frames are withheld by the fleet loop).
-        if (faults_ != nullptr && faults_->bus_off(i, static_cast<double>(t) * 1e-6) &&
-            is_kind(f, can::MessageKind::kTrajectory)) {
-          continue;
-        }
-        drivers_[i].on_frame(f, 0);
-      }
-    }
+    for (std::size_t i = 0; i < ports_.size(); ++i) serve(i);
   }
   const std::vector<VehicleApp>& apps() const { return *apps_; }
+
+  // Node faults, emulated the way the processes behave: a stopped firmware's frames wait in its
+  // receive queue (the hub's, the kernel's) and are handled in order when it continues; a
+  // killed one loses them; a restarted one starts from its vehicle file with a fresh lockstep
+  // clock and hears only what is sent after it started.
+  bool can_control() const { return true; }
+  bool stop(std::size_t i) {
+    state_[i] = NodeState::kStopped;
+    return true;
+  }
+  void resume(std::size_t i) {
+    state_[i] = NodeState::kRunning;
+    serve(i);
+  }
+  void kill(std::size_t i) {
+    state_[i] = NodeState::kKilled;
+    discard(i);
+  }
+  bool restart(std::size_t i, std::string* error) {
+    const Status st = (*apps_)[i].init(configs_[i]);
+    if (st != Status::kOk) {
+      *error = "firmware rejected its configuration: " + std::string(to_string(st));
+      return false;
+    }
+    drivers_[i] = std::make_unique<LockstepDriver<VehiclePort>>((*apps_)[i], ports_[i]);
+    discard(i);
+    state_[i] = NodeState::kRunning;
+    return true;
+  }
+  bool exited(std::size_t) { return false; }
+  std::string how_ended(std::size_t) const { return ""; }
 
  private:
   // A frame held back by a broadcast_delay fault until `due`.
@@ -142,10 +180,36 @@ class InProcessFirmware {
     hal::BusStats stats() const { return port->stats(); }
   };
 
+  // Vehicle i handles what the bus holds for it (unless its firmware is stopped or killed).
+  void serve(std::size_t i) {
+    if (state_[i] == NodeState::kStopped) return;
+    if (state_[i] == NodeState::kKilled) {
+      discard(i);
+      return;
+    }
+    can::CanFrame f;
+    while (ports_[i].receive(&f, 0) == hal::RecvResult::kFrame) {
+      // A silent interface receives nothing but the lockstep trigger (the simulator's own
+      // navigation frames are withheld by the fleet loop).
+      if (faults_ != nullptr && faults_->bus_off(i, static_cast<double>(now_) * 1e-6) &&
+          is_kind(f, can::MessageKind::kTrajectory)) {
+        continue;
+      }
+      drivers_[i]->on_frame(f, 0);
+    }
+  }
+  void discard(std::size_t i) {
+    can::CanFrame f;
+    while (ports_[i].receive(&f, 0) == hal::RecvResult::kFrame) {
+    }
+  }
+
   std::unique_ptr<Bus> bus_;
   std::unique_ptr<std::vector<VehicleApp>> apps_;
+  std::vector<AppConfig> configs_;
+  std::vector<NodeState> state_;
   std::vector<VehiclePort> ports_;
-  std::vector<LockstepDriver<VehiclePort>> drivers_;
+  std::vector<std::unique_ptr<LockstepDriver<VehiclePort>>> drivers_;
   time_us now_ = 0;
   const FaultPlan* faults_ = nullptr;
   std::vector<Held> held_;
@@ -166,10 +230,12 @@ class CanTransport final : public Transport {
         opt_(opt),
         res_(*res),
         enc_(opt.frame_mode),
-        decoder_(std::make_unique<can::Decoder>()),
         frames_(can::kMaxFramesPerTransfer),
         tau_hold_(n, Vec5d::Zero()),
-        got_force_(n, false) {
+        got_force_(n, false),
+        node_(n, static_cast<std::uint8_t>(NodeState::kRunning)),
+        announcing_(n, false),
+        last_force_(n, kNoStamp) {
     if (!opt.log_path.empty() && !writer_.open(opt.log_path, opt.log_iface)) {
       throw std::runtime_error("cannot write " + opt.log_path);
     }
@@ -187,10 +253,8 @@ class CanTransport final : public Transport {
       can::CanFrame f;
       while (mono_us() < until) bus_.receive(&f, until);
     }
-    decoder_ = std::make_unique<can::Decoder>();
-    decoder_->listen_none();
-    decoder_->listen(can::MessageKind::kForceCommand, 0xFFFF);
-    decoder_->listen(can::MessageKind::kControllerStatus, 0xFFFF);
+    decoders_.clear();
+    for (std::size_t i = 0; i <= n_; ++i) decoders_.push_back(fresh_decoder());
     // Only force commands and status frames into the simulator's receive queue, unless the
     // log is to hold every frame on the bus (the vehicles' trajectories too).
     if (opt_.log_path.empty()) {
@@ -225,12 +289,16 @@ class CanTransport final : public Transport {
   void control_step(time_us t, std::vector<StepOutcome>* out) override {
     step_of_stamp_[t] = res_.status.size();
     res_.status.emplace_back(n_);
+    apply_node_faults(t);
+    res_.node.push_back(node_);
     send_time_sync(t, kTimeSyncStep);
     fw_.set_faults(faults_);
     fw_.run(t);
     // The broadcasts of this step the faults took (counted once per vehicle and step).
     for (std::size_t i = 0; i < n_; ++i) (void)faults_->broadcast(i, static_cast<double>(t) * 1e-6);
-    std::fill(got_force_.begin(), got_force_.end(), false);
+    // Only a running firmware is waited for; one that does not answer within --step-timeout
+    // (wall clock), or whose process ended, is declared dead and the run goes on without it.
+    for (std::size_t i = 0; i < n_; ++i) got_force_[i] = !running(i);
     const std::uint64_t give_up = mono_us() + static_cast<std::uint64_t>(opt_.step_timeout_s * 1e6);
     for (;;) {
       bool all = true;
@@ -241,17 +309,44 @@ class CanTransport final : public Transport {
         handle(f);
         continue;
       }
-      if (!kExternal || mono_us() > give_up) {
+      if (!kExternal) {
         throw std::runtime_error("t = " + std::to_string(static_cast<double>(t) * 1e-6) +
                                  " s: no force command from vehicle(s)" + missing(got_force_));
+      }
+      const bool late = mono_us() > give_up;
+      for (std::size_t i = 0; i < n_; ++i) {
+        if (got_force_[i]) continue;
+        if (fw_.exited(i)) {
+          declare_dead(i, "firmware process ended (" + fw_.how_ended(i) + ")");
+        } else if (late) {
+          fw_.kill(i);
+          declare_dead(i, "no force command within --step-timeout " +
+                              std::to_string(opt_.step_timeout_s) + " s: killed");
+        } else {
+          continue;
+        }
+        got_force_[i] = true;
       }
     }
     // In-process: the status frames are already queued behind the force commands.
     if (!kExternal) drain();
-    for (std::size_t i = 0; i < n_; ++i) (*out)[i].tau_cmd = tau_hold_[i];
+    // A firmware that is not running sends no command: its thruster controllers time out and
+    // stop (zero force), as on a vehicle whose computer died; they do not hold the last one.
+    for (std::size_t i = 0; i < n_; ++i) {
+      if (!running(i)) {
+        tau_hold_[i] = Vec5d::Zero();
+        ++res_.nodes.missed_commands;
+      }
+      (*out)[i].tau_cmd = tau_hold_[i];
+    }
+    last_sync_ = t;
   }
 
   void finish(time_us) override {
+    // A firmware still stopped is continued (it then handles its queue and the end flag).
+    for (std::size_t i = 0; i < n_; ++i) {
+      if (node_[i] == static_cast<std::uint8_t>(NodeState::kStopped)) fw_.resume(i);
+    }
     // End of run: the firmware processes exit on this; collect the last status frames.
     send_time_sync(now_, kTimeSyncEnd);
     fw_.run(now_);
@@ -264,7 +359,11 @@ class CanTransport final : public Transport {
     } else {
       drain();
     }
-    res_.sim_drops = decoder_->drops();
+    for (const auto& d : decoders_) {
+      for (std::size_t r = 0; r < res_.sim_drops.count.size(); ++r) {
+        res_.sim_drops.count[r] += d->drops().count[r];
+      }
+    }
     res_.bus = bus_.stats();
   }
 
@@ -299,14 +398,153 @@ class CanTransport final : public Transport {
   void handle(const can::CanFrame& f) {
     writer_.write(f, now_);
     ++res_.frames_received;
-    if (!decoder_->accept(f, now_, &msg_)) return;
-    if (msg_.vehicle >= n_) return;
-    if (msg_.type == can::DecodedType::kForce && msg_.force.stamp == now_) {
-      tau_hold_[msg_.vehicle] = msg_.force.tau.template cast<double>();
-      got_force_[msg_.vehicle] = true;
+    can::MessageKind kind{};
+    std::uint8_t sender = 0;
+    const std::size_t d = can::classify_id(f.id, &kind, &sender) && sender < n_ ? sender : n_;
+    // A restarted firmware announces itself with empty status frames until it hears the
+    // simulator: not status reports (wait_hello() reads them).
+    if (d < n_ && announcing_[d] && kind == can::MessageKind::kControllerStatus) return;
+    if (!decoders_[d]->accept(f, now_, &msg_)) return;
+    const std::size_t v = msg_.vehicle;
+    if (v >= n_) return;
+    if (msg_.type == can::DecodedType::kForce) {
+      last_force_[v] = msg_.force.stamp;
+      announcing_[v] = false;
+      if (msg_.force.stamp == now_ && running(v)) {
+        tau_hold_[v] = msg_.force.tau.template cast<double>();
+        got_force_[v] = true;
+      }
     } else if (msg_.type == can::DecodedType::kStatus) {
       const auto it = step_of_stamp_.find(msg_.status.stamp);
-      if (it != step_of_stamp_.end()) res_.status[it->second][msg_.vehicle] = msg_.status;
+      if (it != step_of_stamp_.end() && it->second < res_.node.size() &&
+          res_.node[it->second][v] == static_cast<std::uint8_t>(NodeState::kRunning)) {
+        res_.status[it->second][v] = msg_.status;
+      }
+    }
+  }
+
+  static std::unique_ptr<can::Decoder> fresh_decoder() {
+    auto d = std::make_unique<can::Decoder>();
+    d->listen_none();
+    d->listen(can::MessageKind::kForceCommand, 0xFFFF);
+    d->listen(can::MessageKind::kControllerStatus, 0xFFFF);
+    return d;
+  }
+
+  bool running(std::size_t i) const {
+    return node_[i] == static_cast<std::uint8_t>(NodeState::kRunning);
+  }
+  void event(std::size_t i, const std::string& what) {
+    res_.node_events.push_back(NodeEvent{static_cast<double>(now_) * 1e-6, i, what});
+    if (opt_.log_nodes) {
+      std::fprintf(stderr, "auv_can_sil: t = %.2f s: vehicle %zu: %s\n",
+                   static_cast<double>(now_) * 1e-6, i + 1, what.c_str());
+    }
+  }
+  void declare_dead(std::size_t i, const std::string& why) {
+    node_[i] = kNodeDead;
+    if (!res_.node.empty()) res_.node.back()[i] = kNodeDead;
+    ++res_.nodes.deaths;
+    event(i, why + "; the run goes on without it (zero force)");
+  }
+  // Waits (bounded) until vehicle i has sent a force command stamped `stamp`, handling every
+  // frame meanwhile.
+  bool wait_force(std::size_t i, time_us stamp, double timeout_s) {
+    const std::uint64_t give_up = mono_us() + static_cast<std::uint64_t>(timeout_s * 1e6);
+    while (last_force_[i] != stamp) {
+      can::CanFrame f;
+      if (bus_.receive(&f, kExternal ? mono_us() + 20000 : 0) == hal::RecvResult::kFrame) {
+        handle(f);
+      } else if (!kExternal || mono_us() > give_up || fw_.exited(i)) {
+        return false;
+      }
+    }
+    return true;
+  }
+  // Waits (bounded) for a restarted firmware's announcement.
+  bool wait_hello(std::size_t i) {
+    if (!kExternal) return true;
+    announcing_[i] = true;
+    auto hello = std::make_unique<can::Decoder>();
+    const std::uint64_t give_up =
+        mono_us() + static_cast<std::uint64_t>(opt_.hello_timeout_s * 1e6);
+    for (;;) {
+      can::CanFrame f;
+      if (bus_.receive(&f, mono_us() + 20000) == hal::RecvResult::kFrame) {
+        can::MessageKind kind{};
+        std::uint8_t sender = 0;
+        if (can::classify_id(f.id, &kind, &sender) && sender == i &&
+            kind == can::MessageKind::kControllerStatus) {
+          writer_.write(f, now_);
+          ++res_.frames_received;
+          if (hello->accept(f, 0, &msg_) && msg_.type == can::DecodedType::kStatus) return true;
+        } else {
+          handle(f);
+        }
+      } else if (mono_us() > give_up || fw_.exited(i)) {
+        return false;
+      }
+    }
+  }
+
+  // The scenario's node faults at control instant t, before its TimeSync goes out, so that
+  // every transport stops, kills and restarts a firmware at the same point of the exchange.
+  void apply_node_faults(time_us t) {
+    now_ = t;
+    const double ts = static_cast<double>(t) * 1e-6;
+    for (std::size_t i = 0; i < n_; ++i) {
+      if (node_[i] == kNodeDead) continue;
+      const NodeState want = faults_->node(i, ts);
+      NodeState have = static_cast<NodeState>(node_[i]);
+      if (want == have) continue;
+      if (!fw_.can_control()) {
+        throw std::runtime_error(
+            "vehicle " + std::to_string(i + 1) +
+            ": a node fault needs the simulator to own the firmware processes "
+            "(auv_can_sil --spawn-firmware)");
+      }
+      if (have == NodeState::kKilled) {
+        std::string error;
+        decoders_[i] = fresh_decoder();
+        if (!fw_.restart(i, &error) || !wait_hello(i)) {
+          fw_.kill(i);
+          declare_dead(i, "restart failed" + (error.empty() ? "" : ": " + error));
+          continue;
+        }
+        ++res_.nodes.restarts;
+        event(i, "firmware restarted (from its vehicle file)");
+        have = NodeState::kRunning;
+      }
+      if (have == NodeState::kRunning && want == NodeState::kStopped) {
+        if (!fw_.stop(i)) {
+          fw_.kill(i);
+          declare_dead(i, "did not stop on SIGSTOP (" + fw_.how_ended(i) + ")");
+          continue;
+        }
+        ++res_.nodes.stops;
+        event(i, "firmware stopped (node_stop)");
+      } else if (have == NodeState::kStopped && want == NodeState::kRunning) {
+        fw_.resume(i);
+        // It handles its backlog (every TimeSync it missed) before this instant's TimeSync.
+        if (last_sync_ != kNoStamp && !wait_force(i, last_sync_, opt_.step_timeout_s)) {
+          fw_.kill(i);
+          declare_dead(i, "did not catch up after SIGCONT within --step-timeout");
+          continue;
+        }
+        if (!kExternal) drain();
+        ++res_.nodes.resumes;
+        event(i, "firmware continued (SIGCONT)");
+      } else if (want == NodeState::kKilled) {
+        fw_.kill(i);
+        if (have == NodeState::kStopped) {
+          ++res_.nodes.watchdog_kills;
+          event(i, "stopped longer than node_stop.grace: killed by the watchdog (SIGKILL)");
+        } else {
+          ++res_.nodes.kills;
+          event(i, "firmware killed (node_kill, SIGKILL)");
+        }
+      }
+      node_[i] = static_cast<std::uint8_t>(want);
     }
   }
   void drain() {
@@ -341,10 +579,17 @@ class CanTransport final : public Transport {
   CanSilResult& res_;
   hal::CandumpWriter writer_;
   can::Encoder enc_;
-  std::unique_ptr<can::Decoder> decoder_;
+  // One decoder per sender (and one for ids outside the fleet): a restarted firmware starts its
+  // transfer ids afresh, so its sessions are forgotten when it restarts.
+  std::vector<std::unique_ptr<can::Decoder>> decoders_;
   std::vector<can::CanFrame> frames_;
   std::vector<Vec5d> tau_hold_;
   std::vector<bool> got_force_;
+  static constexpr time_us kNoStamp = ~time_us{0};
+  std::vector<std::uint8_t> node_;  // NodeState per vehicle, or kNodeDead
+  std::vector<bool> announcing_;  // restarted, no force command from it yet
+  std::vector<time_us> last_force_;  // stamp of the last force command from each vehicle
+  time_us last_sync_ = kNoStamp;     // the last control instant's TimeSync
   std::map<time_us, std::size_t> step_of_stamp_;
   can::Decoded msg_;
   time_us now_ = 0;
@@ -374,6 +619,7 @@ AppConfig app_config(const Scenario& s, std::size_t i, can::FrameMode mode) {
 template <class Bus>
 CanSilResult run_can_sil(const Scenario& s, Bus& bus, const CanSilOptions& options) {
   ExternalFirmware elsewhere;
+  elsewhere.processes = options.processes;
   return run_over_can(s, bus, elsewhere, options);
 }
 template CanSilResult run_can_sil(const Scenario&, hal::SocketCanBus&, const CanSilOptions&);

@@ -29,6 +29,8 @@
 
 namespace auv::sim {
 
+class FirmwareProcesses;
+
 struct CanSilOptions {
   can::FrameMode frame_mode = can::FrameMode::kFd;
   std::string log_path;             // candump -l log of every frame on the bus ("" = none)
@@ -42,6 +44,24 @@ struct CanSilOptions {
   // Raw frames the simulator puts on the bus at a given time (before that instant's
   // navigation frames), e.g. a malformed frame to show that the firmware drops it.
   std::vector<std::pair<double, can::CanFrame>> inject;
+  // Multi-process: the firmware processes, if the simulator owns them (auv_can_sil
+  // --spawn-firmware). Needed for node faults and to kill a firmware that hangs; without it a
+  // firmware that stops answering is declared dead but cannot be killed.
+  FirmwareProcesses* processes = nullptr;
+  bool log_nodes = false;  // print every node event on stderr as it happens
+};
+
+// A node event of a CAN SIL run: a node fault applied, or a firmware found dead.
+struct NodeEvent {
+  double t = 0;          // mission time (s)
+  std::size_t vehicle;   // 0-based
+  std::string what;      // e.g. "stopped (node_stop)", "killed by the watchdog"
+};
+
+struct NodeCounts {
+  std::uint64_t stops = 0, resumes = 0, kills = 0, watchdog_kills = 0, restarts = 0;
+  std::uint64_t deaths = 0;          // firmware found dead or hung outside any node fault
+  std::uint64_t missed_commands = 0;  // (step, vehicle) without a force command: zero force
 };
 
 struct CanSilResult {
@@ -52,7 +72,14 @@ struct CanSilResult {
   can::DropCounters sim_drops;  // what the simulator's own decoder dropped
   hal::BusStats bus;            // the simulator's bus backend (rx_overflow: frames lost)
   FaultCounts faults;           // what the scenario's [[faults]] did
+  // node[k][i]: vehicle i's firmware at control step k (NodeState; 3 = found dead). Its
+  // status[k][i] is recorded only while it runs.
+  std::vector<std::vector<std::uint8_t>> node;
+  std::vector<NodeEvent> node_events;
+  NodeCounts nodes;
 };
+
+inline constexpr std::uint8_t kNodeDead = 3;  // CanSilResult::node: died outside a node fault
 
 // AppConfig of vehicle i from the scenario, as its firmware reads it from the vehicle file the
 // simulator writes for it (vehicle_file.hpp): the same ControllerConfig as run_sil().

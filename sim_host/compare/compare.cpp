@@ -106,6 +106,9 @@ int run_compare(const CompareOptions& o, std::ostream& out, std::ostream& err) {
   }
   if (bad.empty() && o.folder.empty()) bad = check_results_name(base);
   if (bad.empty()) bad = check_run_size(base);
+  if (bad.empty() && !in_process_refusal(base).empty()) {
+    bad = o.scenario_path + ": " + in_process_refusal(base);
+  }
   for (std::size_t k = 0; bad.empty() && k < schemes.size(); ++k) {
     bad = check_controller_configs(base, schemes[k]);
   }
@@ -250,6 +253,9 @@ int run_montecarlo(const MonteCarloOptions& o, std::ostream& out, std::ostream& 
   }
   if (bad.empty() && o.base.folder.empty()) bad = check_results_name(base);
   if (bad.empty()) bad = check_run_size(base);
+  if (bad.empty() && !in_process_refusal(base).empty()) {
+    bad = o.base.scenario_path + ": " + in_process_refusal(base);
+  }
   if (bad.empty() && (o.seeds < 1 || o.jobs < 1)) bad = "--seeds and -j must be >= 1";
   if (bad.empty() &&
       (o.first_seed < 0 || o.first_seed > std::numeric_limits<long long>::max() - (o.seeds - 1))) {

@@ -49,12 +49,16 @@ const char* fault_kind_name(FaultKind k) {
       return "thruster_weak";
     case FaultKind::kBusOff:
       return "bus_off";
+    case FaultKind::kNodeKill:
+      return "node_kill";
+    case FaultKind::kNodeStop:
+      return "node_stop";
   }
   return "?";
 }
 
 bool parse_fault_kind(const std::string& name, FaultKind* out) {
-  for (int k = 0; k <= static_cast<int>(FaultKind::kBusOff); ++k) {
+  for (int k = 0; k <= static_cast<int>(FaultKind::kNodeStop); ++k) {
     const auto kind = static_cast<FaultKind>(k);
     if (name == fault_kind_name(kind)) {
       *out = kind;
@@ -220,6 +224,26 @@ FaultPlan::Vec5 FaultPlan::thrust(std::size_t i, double t, const Vec5& tau) {
   }
   if (faulty) ++counts_.thruster_steps;
   return out;
+}
+
+NodeState FaultPlan::node(std::size_t i, double t) const {
+  NodeState st = NodeState::kRunning;
+  for (const FaultSpec& f : faults_) {
+    if (f.vehicle != i || !f.active(t)) continue;
+    if (f.kind == FaultKind::kNodeKill ||
+        (f.kind == FaultKind::kNodeStop && t >= f.start + f.grace - 1e-9)) {
+      return NodeState::kKilled;
+    }
+    if (f.kind == FaultKind::kNodeStop) st = NodeState::kStopped;
+  }
+  return st;
+}
+
+bool FaultPlan::has_node_faults() const {
+  for (const FaultSpec& f : faults_) {
+    if (f.kind == FaultKind::kNodeKill || f.kind == FaultKind::kNodeStop) return true;
+  }
+  return false;
 }
 
 }  // namespace auv::sim

@@ -25,6 +25,13 @@ struct FaultCounts {
   std::uint64_t thruster_steps = 0;
 };
 
+// What a node fault makes of vehicle i's firmware at a control instant.
+enum class NodeState : std::uint8_t {
+  kRunning,  // steps on the simulator's TimeSync as usual
+  kStopped,  // SIGSTOP: receives (its queue fills) but computes and sends nothing
+  kKilled,   // not running: receives nothing; restarted from its vehicle file when it ends
+};
+
 class FaultPlan {
  public:
   using Vec5 = Eigen::Matrix<double, 5, 1>;
@@ -58,6 +65,11 @@ class FaultPlan {
   Vec5 thrust(std::size_t i, double t, const Vec5& tau);
 
   const FaultCounts& counts() const { return counts_; }
+
+  // Vehicle i's firmware at t under the node faults (node_kill, node_stop); only a transport
+  // that runs the vehicle firmware (the CAN SIL) can honour them.
+  NodeState node(std::size_t i, double t) const;
+  bool has_node_faults() const;
 
  private:
   std::vector<FaultSpec> faults_;

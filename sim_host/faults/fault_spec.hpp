@@ -24,11 +24,15 @@ enum class FaultKind : std::uint8_t {
   kThrusterStuck,       // axis `axis` delivers `value` (N or N.m) whatever is commanded
   kThrusterWeak,        // axis `axis` delivers `scale` x the command
   kBusOff,              // the vehicle's interface is silent: no navigation in, nothing out
+  kNodeKill,            // the vehicle's firmware is killed at start and restarted at end
+  kNodeStop,            // the firmware is stopped (SIGSTOP) at start and continued at end, or
+                        // killed by the watchdog `grace` s after start and restarted at end
 };
 
 inline constexpr const char* kFaultKindNames =
     "nav_dropout, nav_frozen, nav_nan, nav_jump, nav_bias, nav_delay, broadcast_loss, "
-    "broadcast_delay, broadcast_duplicate, thruster_stuck, thruster_weak, bus_off";
+    "broadcast_delay, broadcast_duplicate, thruster_stuck, thruster_weak, bus_off, node_kill, "
+    "node_stop";
 
 const char* fault_kind_name(FaultKind k);
 bool parse_fault_kind(const std::string& name, FaultKind* out);
@@ -46,6 +50,7 @@ struct FaultSpec {
   int axis = 0;              // thruster faults: 0..4 = X Y Z M N
   double value = 0;          // thruster_stuck
   double scale = 1;          // thruster_weak
+  double grace = 1.0;        // node_stop: s stopped after which the watchdog kills the firmware
 
   bool active(double t) const { return t >= start - 1e-9 && t < end - 1e-9; }
 };

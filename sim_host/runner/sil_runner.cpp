@@ -154,7 +154,21 @@ class InProcessTransport final : public Transport {
 
 }  // namespace
 
+std::string in_process_refusal(const Scenario& s) {
+  for (std::size_t n = 0; n < s.faults.size(); ++n) {
+    const FaultKind k = s.faults[n].kind;
+    if (k == FaultKind::kNodeKill || k == FaultKind::kNodeStop) {
+      return "field 'faults[" + std::to_string(n) + "].kind': \"" + fault_kind_name(k) +
+             "\" stops the vehicle firmware, which the in-process SIL does not run; run it "
+             "over CAN (auv_can_sil, in process or with --spawn-firmware)";
+    }
+  }
+  return "";
+}
+
 RunLog run_sil(const Scenario& s, const RunOptions& options) {
+  const std::string refused = in_process_refusal(s);
+  if (!refused.empty()) throw ScenarioError(refused);
   auto transport = std::make_unique<InProcessTransport>(s, options);
   LoopOptions loop;
   loop.progress = options.progress;

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <string>
 
 #include "firmware/control/controller_config.hpp"
 #include "firmware/control/formation_controller.hpp"
@@ -29,5 +30,10 @@ struct RunOptions {
 
 // Runs the scenario. Throws std::runtime_error if a controller rejects its configuration.
 RunLog run_sil(const Scenario& s, const RunOptions& options = {});
+
+// "" if run_sil() can honour every fault of s, else why not, naming the field: a node fault
+// (node_kill, node_stop) stops the vehicle firmware, which only the CAN SIL runs. run_sil()
+// throws ScenarioError with this message.
+std::string in_process_refusal(const Scenario& s);
 
 }  // namespace auv::sim

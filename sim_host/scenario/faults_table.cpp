@@ -140,6 +140,12 @@ std::vector<FaultSpec> read_faults(const std::string& file, const toml::node& fa
         f.axis = static_cast<int>(r.integer("axis", 0, 4));
         f.scale = r.in_range("scale", 0.0, 1.0);
         break;
+      case FaultKind::kNodeStop:
+        if (r.has("grace")) {
+          f.grace = r.in_range("grace", 0.0, 1e6);
+          if (!(f.grace > 0)) r.fail("grace", "expected a time > 0 s");
+        }
+        break;
       default:
         break;
     }
