@@ -268,9 +268,9 @@ int main(int argc, char** argv) {
   if (!quiet && !result.node_events.empty()) {
     const auto& c = result.nodes;
     std::cout << "  node events: stops " << c.stops << ", continues " << c.resumes << ", kills "
-              << c.kills << ", watchdog kills " << c.watchdog_kills << ", restarts "
-              << c.restarts << ", found dead " << c.deaths << "; steps without a command "
-              << c.missed_commands << " (zero force)\n";
+              << c.kills << ", watchdog kills " << c.watchdog_kills << ", restarts " << c.restarts
+              << ", found dead " << c.deaths << "; steps without a command " << c.missed_commands
+              << " (zero force)\n";
   }
   if (rc != 0) return rc;
   if (check) {
@@ -286,8 +286,8 @@ int main(int argc, char** argv) {
       std::cout << "equivalence: DIFFERENT from " << what << ": " << diff << "\n";
       return 5;
     }
-    std::cout << "equivalence: identical to " << what << " bit for bit ("
-              << result.log.t.size() << " steps x " << s.vehicles.size() << " vehicles)\n";
+    std::cout << "equivalence: identical to " << what << " bit for bit (" << result.log.t.size()
+              << " steps x " << s.vehicles.size() << " vehicles)\n";
   }
   return 0;
 }

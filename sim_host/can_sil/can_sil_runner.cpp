@@ -498,10 +498,9 @@ class CanTransport final : public Transport {
       NodeState have = static_cast<NodeState>(node_[i]);
       if (want == have) continue;
       if (!fw_.can_control()) {
-        throw std::runtime_error(
-            "vehicle " + std::to_string(i + 1) +
-            ": a node fault needs the simulator to own the firmware processes "
-            "(auv_can_sil --spawn-firmware)");
+        throw std::runtime_error("vehicle " + std::to_string(i + 1) +
+                                 ": a node fault needs the simulator to own the firmware processes "
+                                 "(auv_can_sil --spawn-firmware)");
       }
       if (have == NodeState::kKilled) {
         std::string error;
@@ -586,8 +585,8 @@ class CanTransport final : public Transport {
   std::vector<Vec5d> tau_hold_;
   std::vector<bool> got_force_;
   static constexpr time_us kNoStamp = ~time_us{0};
-  std::vector<std::uint8_t> node_;  // NodeState per vehicle, or kNodeDead
-  std::vector<bool> announcing_;  // restarted, no force command from it yet
+  std::vector<std::uint8_t> node_;   // NodeState per vehicle, or kNodeDead
+  std::vector<bool> announcing_;     // restarted, no force command from it yet
   std::vector<time_us> last_force_;  // stamp of the last force command from each vehicle
   time_us last_sync_ = kNoStamp;     // the last control instant's TimeSync
   std::map<time_us, std::size_t> step_of_stamp_;

@@ -53,14 +53,14 @@ struct CanSilOptions {
 
 // A node event of a CAN SIL run: a node fault applied, or a firmware found dead.
 struct NodeEvent {
-  double t = 0;          // mission time (s)
-  std::size_t vehicle;   // 0-based
-  std::string what;      // e.g. "stopped (node_stop)", "killed by the watchdog"
+  double t = 0;         // mission time (s)
+  std::size_t vehicle;  // 0-based
+  std::string what;     // e.g. "stopped (node_stop)", "killed by the watchdog"
 };
 
 struct NodeCounts {
   std::uint64_t stops = 0, resumes = 0, kills = 0, watchdog_kills = 0, restarts = 0;
-  std::uint64_t deaths = 0;          // firmware found dead or hung outside any node fault
+  std::uint64_t deaths = 0;           // firmware found dead or hung outside any node fault
   std::uint64_t missed_commands = 0;  // (step, vehicle) without a force command: zero force
 };
 
