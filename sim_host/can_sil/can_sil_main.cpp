@@ -271,6 +271,24 @@ int main(int argc, char** argv) {
               << c.kills << ", watchdog kills " << c.watchdog_kills << ", restarts " << c.restarts
               << ", found dead " << c.deaths << "; steps without a command " << c.missed_commands
               << " (zero force)\n";
+    // How the others saw it: every change of each vehicle's neighbours_lost (its status).
+    for (std::size_t i = 0; i < s.vehicles.size(); ++i) {
+      std::string changes;
+      unsigned last = 0;
+      for (std::size_t k = 0; k < result.status.size(); ++k) {
+        if (result.node[k][i] != 0) continue;  // not running: no status
+        const unsigned lost = result.status[k][i].neighbours_lost;
+        if (lost == last) continue;
+        char buf[48];
+        std::snprintf(buf, sizeof buf, "%s0x%x at %.2f s", changes.empty() ? "" : ", ", lost,
+                      result.log.t[k]);
+        changes += buf;
+        last = lost;
+      }
+      if (!changes.empty()) {
+        std::cout << "  vehicle " << i + 1 << ": neighbours_lost " << changes << "\n";
+      }
+    }
   }
   if (rc != 0) return rc;
   if (check) {

@@ -320,8 +320,10 @@ class CanTransport final : public Transport {
           declare_dead(i, "firmware process ended (" + fw_.how_ended(i) + ")");
         } else if (late) {
           fw_.kill(i);
-          declare_dead(i, "no force command within --step-timeout " +
-                              std::to_string(opt_.step_timeout_s) + " s: killed");
+          char buf[80];
+          std::snprintf(buf, sizeof buf, "no force command within --step-timeout %g s: killed",
+                        opt_.step_timeout_s);
+          declare_dead(i, buf);
         } else {
           continue;
         }
