@@ -40,6 +40,9 @@ FaultSpec campaign_fault(FaultKind k, std::size_t v, double a, double b) {
       f.axis = 4;
       f.scale = 0.3;  // yaw at 30 %
       break;
+    case FaultKind::kNodeStop:
+      f.grace = 20.0;  // longer than the window: continued (SIGCONT) at its end, no kill
+      break;
     default:
       break;
   }
@@ -108,7 +111,7 @@ CampaignRow measure(const Scenario& s, const Measured& m, const Measured& base, 
       if (n > 0) row.drops[can::drop_reason_name(reason)] += n;
     }
   }
-  row.injected = injected(m.r.faults);
+  row.injected = injected(m.r.faults) + m.r.nodes.missed_commands;
   return row;
 }
 
@@ -118,7 +121,7 @@ std::vector<CampaignRow> run_campaign(const Scenario& base_in, const CampaignOpt
                                       bool progress) {
   std::vector<FaultKind> kinds = o.kinds;
   if (kinds.empty()) {
-    for (int k = 0; k <= static_cast<int>(FaultKind::kBusOff); ++k)
+    for (int k = 0; k <= static_cast<int>(FaultKind::kNodeStop); ++k)
       kinds.push_back(static_cast<FaultKind>(k));
   }
   std::vector<CampaignRow> rows;
