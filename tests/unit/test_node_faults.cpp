@@ -12,6 +12,7 @@
 #include <string>
 
 #include "sim_host/can_sil/can_sil_runner.hpp"
+#include "sim_host/compare/compare.hpp"
 #include "sim_host/metrics/metrics.hpp"
 #include "sim_host/runner/sil_runner.hpp"
 #include "sim_host/scenario/scenario.hpp"
@@ -150,6 +151,22 @@ TEST_CASE("run_sil refuses a node fault, naming the field") {
                                   node_fault(FaultKind::kNodeKill, 1, 5.0, 10.0)});
   REQUIRE_THROWS_WITH(run_sil(s), Catch::Contains("field 'faults[1].kind': \"node_kill\"") &&
                                       Catch::Contains("auv_can_sil"));
+}
+
+TEST_CASE(
+    "auv_sil compare refuses a node fault: exit 2, the file and field named, nothing written") {
+  const std::string path =
+      paper_with("[[faults]]\nkind = \"node_stop\"\nvehicle = 3\nstart = 1\nend = 2\n");
+  CompareOptions o;
+  o.scenario_path = path;
+  o.out_root = (fs::temp_directory_path() / "auv_node_faults_out").string();
+  o.plots = false;
+  o.quiet = true;
+  fs::remove_all(o.out_root);
+  std::ostringstream out, err;
+  REQUIRE(run_compare(o, out, err) == 2);
+  REQUIRE_THAT(err.str(), Catch::Contains(path + ": field 'faults[0].kind': \"node_stop\""));
+  REQUIRE_FALSE(fs::exists(o.out_root));
 }
 
 TEST_CASE("CAN SIL: a vehicle killed and restarted; neighbours drop it and take it back") {
