@@ -121,7 +121,7 @@ int main(int argc, char** argv) {
   opt.log_path = log_path;
   opt.step_timeout_s = step_timeout;
   opt.progress = !quiet && isatty(STDERR_FILENO);
-  opt.log_nodes = !quiet;
+  opt.log_nodes = true;  // node events are printed even with --quiet
   const bool inprocess = bus_spec == "inprocess";
   auv::hal::BusSpec bus;
   std::string bus_error;

@@ -103,7 +103,7 @@ def lockstep(fw, sil, scenario, work):
     bus = "lifecycle_sil_%d" % os.getpid()
     log = os.path.join(work, "sil.log")
     sock, path = notifier(work, "notify_sil")
-    sim = subprocess.Popen([sil, "-s", scenario, "--duration", "400", "-q", "--bus", "hub:" + bus,
+    sim = subprocess.Popen([sil, "-s", scenario, "--duration", "120", "-q", "--bus", "hub:" + bus,
                             "--start-hub", "--log", log, "--step-timeout", "2"],
                            stdout=subprocess.DEVNULL, stderr=open(os.path.join(work, "sim.err"), "w"))
     env = dict(os.environ, NOTIFY_SOCKET=path, WATCHDOG_USEC="400000")
@@ -122,9 +122,10 @@ def lockstep(fw, sil, scenario, work):
         procs[0].send_signal(signal.SIGTERM)
         wait_for(sock, "STOPPING=1", limit)
         _, err = procs[0].communicate(timeout=10)
-        # Without vehicle 1's commands the simulator gives up after --step-timeout and closes
+        # Without vehicle 1's commands the simulator declares it dead after --step-timeout and
+        # goes on with the others to the end of the run (120 s of mission time), then closes
         # its log.
-        sim.wait(timeout=20)
+        sim.wait(timeout=40)
     finally:
         if sim.poll() is None:
             sim.terminate()
