@@ -46,6 +46,9 @@ FaultSpec campaign_fault(FaultKind k, std::size_t v, double a, double b) {
     case FaultKind::kStepOverrun:
       f.every = 2;  // every other step late
       break;
+    case FaultKind::kNodeStop:
+      f.grace = 20.0;  // longer than the window: continued (SIGCONT) at its end, no kill
+      break;
     default:
       break;
   }
@@ -123,7 +126,7 @@ CampaignRow measure(const Scenario& s, const Measured& m, const Measured& base, 
       if (n > 0) row.drops[can::drop_reason_name(reason)] += n;
     }
   }
-  row.injected = injected(m.r.faults);
+  row.injected = injected(m.r.faults) + m.r.nodes.missed_commands;
   return row;
 }
 
@@ -133,7 +136,7 @@ std::vector<CampaignRow> run_campaign(const Scenario& base_in, const CampaignOpt
                                       bool progress) {
   std::vector<FaultKind> kinds = o.kinds;
   if (kinds.empty()) {
-    for (int k = 0; k <= static_cast<int>(FaultKind::kStepOverrun); ++k)
+    for (int k = 0; k <= static_cast<int>(FaultKind::kNodeStop); ++k)
       kinds.push_back(static_cast<FaultKind>(k));
   }
   std::vector<CampaignRow> rows;

@@ -55,12 +55,16 @@ const char* fault_kind_name(FaultKind k) {
       return "solver_caps";
     case FaultKind::kStepOverrun:
       return "step_overrun";
+    case FaultKind::kNodeKill:
+      return "node_kill";
+    case FaultKind::kNodeStop:
+      return "node_stop";
   }
   return "?";
 }
 
 bool parse_fault_kind(const std::string& name, FaultKind* out) {
-  for (int k = 0; k <= static_cast<int>(FaultKind::kStepOverrun); ++k) {
+  for (int k = 0; k <= static_cast<int>(FaultKind::kNodeStop); ++k) {
     const auto kind = static_cast<FaultKind>(k);
     if (name == fault_kind_name(kind)) {
       *out = kind;
@@ -251,6 +255,26 @@ bool FaultPlan::step_overrun(std::size_t i, double t) {
       ++counts_.overrun_steps;
       return true;
     }
+  }
+  return false;
+}
+
+NodeState FaultPlan::node(std::size_t i, double t) const {
+  NodeState st = NodeState::kRunning;
+  for (const FaultSpec& f : faults_) {
+    if (f.vehicle != i || !f.active(t)) continue;
+    if (f.kind == FaultKind::kNodeKill ||
+        (f.kind == FaultKind::kNodeStop && t >= f.start + f.grace - 1e-9)) {
+      return NodeState::kKilled;
+    }
+    if (f.kind == FaultKind::kNodeStop) st = NodeState::kStopped;
+  }
+  return st;
+}
+
+bool FaultPlan::has_node_faults() const {
+  for (const FaultSpec& f : faults_) {
+    if (f.kind == FaultKind::kNodeKill || f.kind == FaultKind::kNodeStop) return true;
   }
   return false;
 }

@@ -27,12 +27,15 @@ enum class FaultKind : std::uint8_t {
   kBroadcastReorder,    // broadcasts out of order: every other one goes out after the next
   kSolverCaps,          // the MPC layers' iteration caps forced to `iterations`
   kStepOverrun,         // one step in `every` ends after its period: its command comes late
+  kNodeKill,            // the vehicle's firmware is killed at start and restarted at end
+  kNodeStop,            // the firmware is stopped (SIGSTOP) at start and continued at end, or
+                        // killed by the watchdog `grace` s after start and restarted at end
 };
 
 inline constexpr const char* kFaultKindNames =
     "nav_dropout, nav_frozen, nav_nan, nav_jump, nav_bias, nav_delay, broadcast_loss, "
     "broadcast_delay, broadcast_duplicate, thruster_stuck, thruster_weak, bus_off, "
-    "broadcast_reorder, solver_caps, step_overrun";
+    "broadcast_reorder, solver_caps, step_overrun, node_kill, node_stop";
 
 const char* fault_kind_name(FaultKind k);
 bool parse_fault_kind(const std::string& name, FaultKind* out);
@@ -51,6 +54,7 @@ struct FaultSpec {
   double value = 0;          // thruster_stuck
   double scale = 1;          // thruster_weak
   std::uint16_t iterations = 1;  // solver_caps: outer and inner caps of both MPC layers
+  double grace = 1.0;            // node_stop: s stopped after which the watchdog kills the firmware
 
   bool active(double t) const { return t >= start - 1e-9 && t < end - 1e-9; }
 };

@@ -147,6 +147,12 @@ std::vector<FaultSpec> read_faults(const std::string& file, const toml::node& fa
       case FaultKind::kStepOverrun:
         if (r.has("every")) f.every = static_cast<std::uint32_t>(r.integer("every", 1, 100000));
         break;
+      case FaultKind::kNodeStop:
+        if (r.has("grace")) {
+          f.grace = r.in_range("grace", 0.0, 1e6);
+          if (!(f.grace > 0)) r.fail("grace", "expected a time > 0 s");
+        }
+        break;
       default:
         break;
     }
