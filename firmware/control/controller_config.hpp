@@ -84,6 +84,14 @@ struct MpcSettings {
   // munk_share of the yaw and pitch moments. 0 switches a share off.
   real_t force_share = R(0);
   real_t munk_share = R(0);
+  // Position layer's plan box from the state (docs/solver.md, "Velocity box"): v and w capped
+  // so that the Munk moments (m22 - m11) u v, (m11 - m33) u w at the larger of the measured and
+  // the reference surge stay within these shares of the yaw and pitch moment limits; per body
+  // axis, the speed toward the slot held to what brake_share of tau_max stops within the
+  // remaining error. 0 switches one off.
+  real_t munk_yaw_share = R(0.7);
+  real_t munk_pitch_share = R(0.5);
+  real_t brake_share = R(0.5);
 };
 
 // Scheme (b), conventional DLMPC [30]: gains of the backstepping law behind its contraction

@@ -470,6 +470,15 @@ Scenario load_scenario(const std::string& path) {
     if (t.has("lyapunov_share")) {
       c.mpc.lyapunov_share = static_cast<real_t>(t.in_range("lyapunov_share", 1e-3, 1.0));
     }
+    if (t.has("munk_yaw_share")) {
+      c.mpc.munk_yaw_share = static_cast<real_t>(t.in_range("munk_yaw_share", 0.0, 10.0));
+    }
+    if (t.has("munk_pitch_share")) {
+      c.mpc.munk_pitch_share = static_cast<real_t>(t.in_range("munk_pitch_share", 0.0, 10.0));
+    }
+    if (t.has("brake_share")) {
+      c.mpc.brake_share = static_cast<real_t>(t.in_range("brake_share", 0.0, 10.0));
+    }
     t.finish();
   }
   {

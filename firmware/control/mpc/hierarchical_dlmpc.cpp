@@ -29,11 +29,53 @@ struct VelocityTerms {
   real_t bound = 0;              // -s_v ve^T L2 Kv ve
 };
 
+// Braking box: per body axis, the command toward the slot is held to the speed (relative to
+// the feed-forward ff) from which share * tau_max / m stops the vehicle within the remaining
+// body-frame error eb, ff + sqrt(2 a |eb|): the switching curve of a time-optimal stop, which
+// the kinematic plan cannot see within its horizon. ff stays inside.
+inline void braking_box(const Model& model, const Limits& l, real_t share, const Vec5& eb,
+                        const Vec5& ff, Vec5* lo, Vec5* hi) {
+  // Near the slot the curve would pin the commands to ff (sqrt(2 a |eb|) -> 0) and take the
+  // room the plan needs to reject disturbances: a floor of this share of the velocity box.
+  constexpr real_t kBrakeFloor = R(0.05);
+  for (int i = 0; i < 5; ++i) {
+    const real_t a = share * l.tau_max[i] / model.mass[i];
+    const real_t v = std::sqrt(R(2) * a * std::fabs(eb[i])) + kBrakeFloor * l.nu_max[i];
+    if (eb[i] > R(0)) {
+      const real_t b = clamp(ff[i] - v, (*lo)[i], (*hi)[i]);
+      if (b > (*lo)[i]) (*lo)[i] = b;
+    } else {
+      const real_t b = clamp(ff[i] + v, (*lo)[i], (*hi)[i]);
+      if (b < (*hi)[i]) (*hi)[i] = b;
+    }
+  }
+}
+
+// Munk box: the yaw and pitch moments of diagonal motion, (m22 - m11) u v and (m11 - m33) u w,
+// held to share of the yaw and pitch moment limits by capping v and w at the surge the vehicle
+// has (measured) or is asked to hold (ff), whichever is larger. ff stays inside.
+inline void munk_box(const Model& model, const Limits& l, real_t yaw_share, real_t pitch_share,
+                     const Vec5& nu, const Vec5& ff, Vec5* lo, Vec5* hi) {
+  const real_t u = std::fmax(std::fabs(nu[0]), std::fabs(ff[0]));
+  if (!(u > R(1e-3))) return;
+  const real_t dm[2] = {std::fabs(model.mass[1] - model.mass[0]),
+                        std::fabs(model.mass[0] - model.mass[2])};
+  const real_t moment[2] = {yaw_share * l.tau_max[4], pitch_share * l.tau_max[3]};
+  for (int j = 0; j < 2; ++j) {
+    if (!(dm[j] > R(0)) || !(moment[j] > R(0))) continue;
+    const int i = 1 + j;  // v (yaw), w (pitch)
+    const real_t cap = std::fmax(moment[j] / (dm[j] * u), std::fabs(ff[i]));
+    if ((*hi)[i] > cap) (*hi)[i] = cap > (*lo)[i] ? cap : (*lo)[i];
+    if ((*lo)[i] < -cap) (*lo)[i] = -cap < (*hi)[i] ? -cap : (*hi)[i];
+  }
+}
+
 // Position layer (10)-(11): reference and feed-forward along the horizon, neighbour targets,
-// velocity box, depth and pitch box; returns the reference at t.
+// velocity box (narrowed by the Munk and braking boxes), depth and pitch box; returns the
+// reference at t.
 template <int N, class Problem, class Data>
-ReferenceSample position_reference_and_boxes(const ControllerConfig& c, const MpcInput& in,
-                                             real_t h, Problem* pp, Data* pd) {
+ReferenceSample position_reference_and_boxes(const ControllerConfig& c, const Model& model,
+                                             const MpcInput& in, real_t h, Problem* pp, Data* pd) {
   const real_t t = seconds(in.t);
   const real_t inf = std::numeric_limits<real_t>::infinity();
   pp->h = h;
@@ -64,6 +106,16 @@ ReferenceSample position_reference_and_boxes(const ControllerConfig& c, const Mp
       force_limited_velocity(c.nominal, c.limits, c.mpc.force_share, c.mpc.munk_share);
   pd->u_lo = -(R(1) - c.mpc.velocity_margin) * nu_plan_max;
   pd->u_hi = (R(1) - c.mpc.velocity_margin) * nu_plan_max;
+  if (c.mpc.brake_share > R(0) || c.mpc.munk_yaw_share > R(0) || c.mpc.munk_pitch_share > R(0)) {
+    const Mat5 j_inv = kinematics_J_inv(in.eta);
+    const Vec5 ff = j_inv * r0.eta_dot;
+    munk_box(model, c.limits, c.mpc.munk_yaw_share, c.mpc.munk_pitch_share, in.nu, ff, &pd->u_lo,
+             &pd->u_hi);
+    if (c.mpc.brake_share > R(0)) {
+      const Vec5 eb = j_inv * pose_error(in.eta, pp->eta_ref[0]);
+      braking_box(model, c.limits, c.mpc.brake_share, eb, ff, &pd->u_lo, &pd->u_hi);
+    }
+  }
   pd->u0_lo = pd->u_lo;
   pd->u0_hi = pd->u_hi;
   pd->x_lo = Vec5::Constant(-inf);
@@ -87,6 +139,14 @@ PositionTerms position_lyapunov(const ControllerConfig& c, const MpcInput& in,
   pt.e = pose_error(in.eta, eta_ref0);
   const Vec5 eta_dot = kinematics_J(in.eta) * in.nu;
   pt.vv = position_virtual_law(in.eta, eta_dot, pt.e, r0.eta_dot, r0.eta_ddot, g.kp, pd->u_hi);
+  if (c.mpc.brake_share > R(0) || c.mpc.munk_yaw_share > R(0) || c.mpc.munk_pitch_share > R(0)) {
+    // The comparison law in the plan's own box (the braking box need not be symmetric).
+    const Mat5 j_inv = kinematics_J_inv(in.eta);
+    const BoxScale bs = box_scale(Vec5(j_inv * r0.eta_dot),
+                                  Vec5(-(j_inv * g.kp.cwiseProduct(pt.e))), pd->u0_lo, pd->u0_hi);
+    pt.vv.scale = bs.s;
+    pt.vv.ff_fits = bs.ff_fits;
+  }
   const Vec5 l1e = g.lambda1.cwiseProduct(pt.e);
   pt.bound = -c.mpc.lyapunov_share * pt.vv.scale * l1e.dot(g.kp.cwiseProduct(pt.e));
   pd->a = kinematics_J(in.eta).transpose() * l1e;
@@ -245,7 +305,8 @@ Status HierarchicalDlmpc<N>::step(const ControllerConfig& c, const Model& model,
   const real_t h = seconds(c.control_period);
 
   // Position layer: plan the body velocities.
-  const ReferenceSample r0 = position_reference_and_boxes<N>(c, in, h, &pos_problem_, &pos_data_);
+  const ReferenceSample r0 =
+      position_reference_and_boxes<N>(c, model, in, h, &pos_problem_, &pos_data_);
   const PositionTerms pt = position_lyapunov(c, in, r0, pos_problem_.eta_ref[0], &pos_data_);
   if (pos_sol_.valid) PositionSolver::shift(&pos_sol_);
   pos_warm_ = pos_sol_;
