@@ -91,7 +91,7 @@ struct MpcSettings {
   // remaining error. 0 switches one off.
   real_t munk_yaw_share = R(0.7);
   real_t munk_pitch_share = R(0.5);
-  real_t brake_share = R(0.5);
+  real_t brake_share = R(0);
 };
 
 // Scheme (b), conventional DLMPC [30]: gains of the backstepping law behind its contraction
