@@ -75,9 +75,9 @@ endif()
 # Enforced by default: the RAM budget (met by both builds, docs/targets.md).
 set(AUV_RAM_ENFORCE "--enforce-ram" CACHE STRING
   "--enforce-ram: fail the target tests above the RAM budget (empty: report only)")
-# No double arithmetic in a float step (software helpers or DP VFP instructions): not met yet
-# (the wire codec's range checks and float64 fields), reported; --enforce-float-clean enforces.
-set(AUV_FLOAT_CLEAN_ENFORCE "" CACHE STRING
+# No double arithmetic in a float step (software helpers or DP VFP instructions): met (the wire
+# codec checks ranges and carries integers without doubles), enforced by default.
+set(AUV_FLOAT_CLEAN_ENFORCE "--enforce-float-clean" CACHE STRING
   "--enforce-float-clean: fail a float build with double arithmetic in a step (empty: report only)")
 # The instruction budgets are not met yet (docs/targets.md): reported, not enforced; pass
 # --enforce-steps to enforce them.

@@ -12,8 +12,15 @@ namespace auv {
 
 using time_us = std::uint64_t;
 
+// Double builds scale in double; float builds split off the whole seconds in integers, so the
+// step needs no software double (the sum is within two float roundings of t * 1e-6).
 inline real_t seconds(time_us t) {
-  return static_cast<real_t>(static_cast<double>(t) * 1e-6);
+  if (sizeof(real_t) == sizeof(double)) {
+    return static_cast<real_t>(static_cast<double>(t) * 1e-6);
+  }
+  constexpr time_us kUsPerS = 1000000u;
+  return static_cast<real_t>(t / kUsPerS) +
+         static_cast<real_t>(static_cast<std::uint32_t>(t % kUsPerS)) * static_cast<real_t>(1e-6);
 }
 inline time_us micros(double s) {
   return static_cast<time_us>(s * 1e6 + 0.5);

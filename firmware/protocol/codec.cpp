@@ -9,13 +9,41 @@
 namespace auv::can {
 namespace {
 
+// One signal's value: integer signals (is_integer_signal: counters, stamps, indices) carry an
+// integer, exactly and without floating-point arithmetic; every other signal its physical value.
+struct Field {
+  std::uint64_t integer = 0;
+  double value = 0;
+};
+Field integer(std::uint64_t v) {
+  Field f;
+  f.integer = v;
+  return f;
+}
+Field physical(double v) {
+  Field f;
+  f.value = v;
+  return f;
+}
+
+bool encode_field(const SignalDef& s, const Field& f, std::uint8_t* buf, std::size_t size,
+                  std::size_t base_bit = 0) {
+  return is_integer_signal(s) ? encode_unsigned(s, f.integer, buf, size, base_bit)
+                              : encode_signal(s, f.value, buf, size, base_bit);
+}
+
+bool decode_field(const SignalDef& s, const std::uint8_t* buf, std::size_t size, Field* f) {
+  return is_integer_signal(s) ? decode_unsigned(s, buf, size, &f->integer)
+                              : decode_signal(s, buf, size, &f->value);
+}
+
 // Packs the fixed part of d from values[] (in table order). Zeroes the fixed bytes first.
-std::size_t pack_fixed(const MessageDef& d, const double* values, std::uint8_t* buf,
+std::size_t pack_fixed(const MessageDef& d, const Field* values, std::uint8_t* buf,
                        std::size_t cap) {
   if (cap < d.fixed_bytes) return 0;
   std::memset(buf, 0, d.fixed_bytes);
   for (std::uint8_t i = 0; i < d.signal_count; ++i) {
-    if (!encode_signal(d.signals[i], values[i], buf, d.fixed_bytes)) return 0;
+    if (!encode_field(d.signals[i], values[i], buf, d.fixed_bytes)) return 0;
   }
   return d.fixed_bytes;
 }
@@ -29,7 +57,7 @@ UnpackResult check_size(std::size_t n, std::size_t need) {
 }
 
 UnpackResult unpack_fixed(const MessageDef& d, const std::uint8_t* buf, std::size_t n,
-                          double* values, bool exact_size) {
+                          Field* values, bool exact_size) {
   if (exact_size) {
     const UnpackResult r = check_size(n, d.fixed_bytes);
     if (r != UnpackResult::kOk) return r;
@@ -37,7 +65,7 @@ UnpackResult unpack_fixed(const MessageDef& d, const std::uint8_t* buf, std::siz
     return UnpackResult::kTruncated;
   }
   for (std::uint8_t i = 0; i < d.signal_count; ++i) {
-    if (!decode_signal(d.signals[i], buf, d.fixed_bytes, &values[i]))
+    if (!decode_field(d.signals[i], buf, d.fixed_bytes, &values[i]))
       return UnpackResult::kOutOfRange;
   }
   return UnpackResult::kOk;
@@ -49,88 +77,86 @@ double d(real_t v) {
 real_t r(double v) {
   return static_cast<real_t>(v);
 }
-time_us us(double v) {
-  return static_cast<time_us>(v);
-}
 
 std::size_t pack_stamped_vec(MessageKind k, time_us stamp, const Vec5& v, std::uint8_t* buf,
                              std::size_t cap) {
-  const double values[6] = {
-      static_cast<double>(stamp), d(v[0]), d(v[1]), d(v[2]), d(v[3]), d(v[4])};
+  const Field values[6] = {integer(stamp),    physical(d(v[0])), physical(d(v[1])),
+                           physical(d(v[2])), physical(d(v[3])), physical(d(v[4]))};
   return pack_fixed(message_def(k), values, buf, cap);
 }
 
 UnpackResult unpack_stamped_vec(MessageKind k, const std::uint8_t* buf, std::size_t n,
                                 time_us* stamp, Vec5* v) {
-  double values[6];
+  Field values[6];
   const UnpackResult res = unpack_fixed(message_def(k), buf, n, values, true);
   if (res != UnpackResult::kOk) return res;
-  *stamp = us(values[0]);
-  for (int a = 0; a < 5; ++a) (*v)[a] = r(values[a + 1]);
+  *stamp = values[0].integer;
+  for (int a = 0; a < 5; ++a) (*v)[a] = r(values[a + 1].value);
   return res;
 }
 
 }  // namespace
 
 std::size_t pack(const TimeSync& m, std::uint8_t* buf, std::size_t cap) {
-  const double v[4] = {static_cast<double>(m.time), static_cast<double>(m.sequence),
-                       static_cast<double>(m.flags), static_cast<double>(m.source)};
+  const Field v[4] = {integer(m.time), integer(m.sequence), integer(m.flags), integer(m.source)};
   return pack_fixed(message_def(MessageKind::kTimeSync), v, buf, cap);
 }
 
 UnpackResult unpack(const std::uint8_t* buf, std::size_t n, TimeSync* out) {
-  double v[4];
+  Field v[4];
   const UnpackResult res = unpack_fixed(message_def(MessageKind::kTimeSync), buf, n, v, true);
   if (res != UnpackResult::kOk) return res;
-  out->time = us(v[0]);
-  out->sequence = static_cast<std::uint32_t>(v[1]);
-  out->flags = static_cast<std::uint8_t>(v[2]);
-  out->source = static_cast<std::uint8_t>(v[3]);
+  out->time = v[0].integer;
+  out->sequence = static_cast<std::uint32_t>(v[1].integer);
+  out->flags = static_cast<std::uint8_t>(v[2].integer);
+  out->source = static_cast<std::uint8_t>(v[3].integer);
   return res;
 }
 
 std::size_t pack(const LeaderReference& m, std::uint8_t* buf, std::size_t cap) {
   const HelixParams& h = m.helix;
-  const double v[6] = {d(h.radius),   d(h.angular_rate), d(h.climb_rate),
-                       d(h.x_centre), d(h.y_centre),     d(h.z0)};
+  const Field v[6] = {physical(d(h.radius)),     physical(d(h.angular_rate)),
+                      physical(d(h.climb_rate)), physical(d(h.x_centre)),
+                      physical(d(h.y_centre)),   physical(d(h.z0))};
   return pack_fixed(message_def(MessageKind::kLeaderReference), v, buf, cap);
 }
 
 UnpackResult unpack(const std::uint8_t* buf, std::size_t n, LeaderReference* out) {
-  double v[6];
+  Field v[6];
   const UnpackResult res =
       unpack_fixed(message_def(MessageKind::kLeaderReference), buf, n, v, true);
   if (res != UnpackResult::kOk) return res;
-  out->helix = HelixParams{r(v[0]), r(v[1]), r(v[2]), r(v[3]), r(v[4]), r(v[5])};
+  out->helix = HelixParams{r(v[0].value), r(v[1].value), r(v[2].value),
+                           r(v[3].value), r(v[4].value), r(v[5].value)};
   return res;
 }
 
 std::size_t pack(const ModeCommand& m, std::uint8_t* buf, std::size_t cap) {
-  const double v[2] = {static_cast<double>(m.mode), static_cast<double>(m.scheme)};
+  const Field v[2] = {integer(static_cast<std::uint64_t>(m.mode)), integer(m.scheme)};
   return pack_fixed(message_def(MessageKind::kModeCommand), v, buf, cap);
 }
 
 UnpackResult unpack(const std::uint8_t* buf, std::size_t n, ModeCommand* out) {
-  double v[2];
+  Field v[2];
   const UnpackResult res = unpack_fixed(message_def(MessageKind::kModeCommand), buf, n, v, true);
   if (res != UnpackResult::kOk) return res;
-  out->mode = static_cast<VehicleMode>(static_cast<std::uint8_t>(v[0]));
-  out->scheme = static_cast<std::uint8_t>(v[1]);
+  out->mode = static_cast<VehicleMode>(static_cast<std::uint8_t>(v[0].integer));
+  out->scheme = static_cast<std::uint8_t>(v[1].integer);
   return res;
 }
 
 std::size_t pack(const ParameterCommand& m, std::uint8_t* buf, std::size_t cap) {
-  const double v[2] = {static_cast<double>(m.id), m.value};
+  const Field v[2] = {integer(static_cast<std::uint64_t>(m.id)), physical(m.value)};
   return pack_fixed(message_def(MessageKind::kParameterCommand), v, buf, cap);
 }
 
 UnpackResult unpack(const std::uint8_t* buf, std::size_t n, ParameterCommand* out) {
-  double v[2];
+  Field v[2];
   const UnpackResult res =
       unpack_fixed(message_def(MessageKind::kParameterCommand), buf, n, v, true);
   if (res != UnpackResult::kOk) return res;
-  out->id = static_cast<ParameterId>(static_cast<std::uint8_t>(v[0]));
-  out->value = v[1];
+  out->id = static_cast<ParameterId>(static_cast<std::uint8_t>(v[0].integer));
+  out->value = v[1].value;
   return res;
 }
 
@@ -228,26 +254,26 @@ std::size_t pack(const ControllerStatusMsg& m, std::uint8_t* buf, std::size_t ca
 }
 
 UnpackResult unpack(const std::uint8_t* buf, std::size_t n, ControllerStatusMsg* out) {
-  double v[20];
+  Field v[20];
   const UnpackResult res =
       unpack_fixed(message_def(MessageKind::kControllerStatus), buf, n, v, true);
   if (res != UnpackResult::kOk) return res;
-  out->stamp = us(v[0]);
-  out->mode = static_cast<VehicleMode>(static_cast<std::uint8_t>(v[1]));
-  out->scheme = static_cast<std::uint8_t>(v[2]);
-  out->ctrl_status = static_cast<std::uint8_t>(v[3]);
-  out->solver_status = static_cast<std::uint8_t>(v[4]);
-  out->iterations = static_cast<std::uint16_t>(v[5]);
-  out->deadline_misses = static_cast<std::uint16_t>(v[6]);
-  out->frames_dropped = static_cast<std::uint32_t>(v[7]);
-  out->nav_rx = static_cast<std::uint32_t>(v[8]);
-  out->traj_rx = static_cast<std::uint32_t>(v[9]);
-  out->neighbours_lost = static_cast<std::uint8_t>(v[19]);
+  out->stamp = v[0].integer;
+  out->mode = static_cast<VehicleMode>(static_cast<std::uint8_t>(v[1].integer));
+  out->scheme = static_cast<std::uint8_t>(v[2].integer);
+  out->ctrl_status = static_cast<std::uint8_t>(v[3].integer);
+  out->solver_status = static_cast<std::uint8_t>(v[4].integer);
+  out->iterations = static_cast<std::uint16_t>(v[5].integer);
+  out->deadline_misses = static_cast<std::uint16_t>(v[6].integer);
+  out->frames_dropped = static_cast<std::uint32_t>(v[7].integer);
+  out->nav_rx = static_cast<std::uint32_t>(v[8].integer);
+  out->traj_rx = static_cast<std::uint32_t>(v[9].integer);
+  out->neighbours_lost = static_cast<std::uint8_t>(v[19].integer);
   StageTiming* st[3] = {&out->decode, &out->control, &out->publish};
   for (int s = 0; s < 3; ++s) {
-    st[s]->min_us = stage_field(v[10 + 3 * s]);
-    st[s]->max_us = stage_field(v[11 + 3 * s]);
-    st[s]->mean_us = stage_field(v[12 + 3 * s]);
+    st[s]->min_us = stage_field(v[10 + 3 * s].value);
+    st[s]->max_us = stage_field(v[11 + 3 * s].value);
+    st[s]->mean_us = stage_field(v[12 + 3 * s].value);
   }
   return res;
 }
@@ -257,8 +283,8 @@ std::size_t pack(const TrajectoryBroadcast& m, std::uint8_t* buf, std::size_t ca
   if (m.length == 0 || m.length > def.group_max) return 0;
   const std::size_t total = def.fixed_bytes + static_cast<std::size_t>(m.length) * def.group_bytes;
   if (cap < total) return 0;
-  const double head[4] = {static_cast<double>(m.vehicle_index), static_cast<double>(m.length),
-                          static_cast<double>(m.stamp), static_cast<double>(m.period)};
+  const Field head[4] = {integer(m.vehicle_index), integer(m.length), integer(m.stamp),
+                         integer(m.period)};
   if (pack_fixed(def, head, buf, cap) == 0) return 0;
   std::memset(buf + def.fixed_bytes, 0, total - def.fixed_bytes);
   for (std::uint8_t k = 0; k < m.length; ++k) {
@@ -272,12 +298,12 @@ std::size_t pack(const TrajectoryBroadcast& m, std::uint8_t* buf, std::size_t ca
 
 UnpackResult unpack(const std::uint8_t* buf, std::size_t n, TrajectoryBroadcast* out) {
   const MessageDef& def = message_def(MessageKind::kTrajectory);
-  double head[4];
+  Field head[4];
   // The header's length field is range-checked by the catalogue (1 .. kMaxHorizon + 1) and
   // then checked against the bytes actually received: it is never trusted on its own.
   const UnpackResult hr = unpack_fixed(def, buf, n, head, false);
   if (hr != UnpackResult::kOk) return hr;
-  const auto length = static_cast<std::uint8_t>(head[def.count_signal]);
+  const auto length = static_cast<std::uint8_t>(head[def.count_signal].integer);
   const std::size_t need = def.fixed_bytes + static_cast<std::size_t>(length) * def.group_bytes;
   const UnpackResult sr = check_size(n, need);
   if (sr != UnpackResult::kOk) return sr;
@@ -289,10 +315,10 @@ UnpackResult unpack(const std::uint8_t* buf, std::size_t n, TrajectoryBroadcast*
       out->eta[k][s] = r(v);
     }
   }
-  out->vehicle_index = static_cast<std::uint8_t>(head[0]);
+  out->vehicle_index = static_cast<std::uint8_t>(head[0].integer);
   out->length = length;
-  out->stamp = us(head[2]);
-  out->period = us(head[3]);
+  out->stamp = head[2].integer;
+  out->period = head[3].integer;
   return UnpackResult::kOk;
 }
 

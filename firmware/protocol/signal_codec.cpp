@@ -32,9 +32,96 @@ bool get_bits(const std::uint8_t* buf, std::size_t size, std::size_t start_bit, 
   return true;
 }
 
+namespace {
+
+constexpr std::uint64_t kSignBit = std::uint64_t{1} << 63;
+
+// Binary64 bits as an integer that orders like the values: -0 and +0 both map to 0, a NaN lies
+// beyond the infinity of its sign, so it is outside every range [min, max] of ordered values.
+std::int64_t order_key(double v) {
+  std::uint64_t b = 0;
+  std::memcpy(&b, &v, sizeof b);
+  const auto magnitude = static_cast<std::int64_t>(b & ~kSignBit);
+  return (b & kSignBit) != 0 ? -magnitude : magnitude;
+}
+
+// floor(v) for v >= 0 (v < 0 or NaN: false), saturated at 2^64 - 1; *exact when v is whole.
+// Integer operations on the bit pattern only.
+bool floor_u64(double v, std::uint64_t* out, bool* exact) {
+  std::uint64_t b = 0;
+  std::memcpy(&b, &v, sizeof b);
+  const int biased = static_cast<int>((b >> 52) & 0x7FF);
+  const std::uint64_t mantissa = b & ((std::uint64_t{1} << 52) - 1u);
+  if ((b & kSignBit) != 0 && (biased != 0 || mantissa != 0)) return false;  // negative
+  if (biased == 0x7FF) {
+    if (mantissa != 0) return false;  // NaN
+    *out = ~std::uint64_t{0};         // +inf
+    *exact = false;
+    return true;
+  }
+  const int e = biased - 1023;
+  if (e < 0) {
+    *out = 0;
+    *exact = biased == 0 && mantissa == 0;
+    return true;
+  }
+  if (e >= 64) {
+    *out = ~std::uint64_t{0};
+    *exact = false;
+    return true;
+  }
+  const std::uint64_t significand = mantissa | (std::uint64_t{1} << 52);
+  if (e >= 52) {
+    *out = significand << (e - 52);
+    *exact = true;
+  } else {
+    *out = significand >> (52 - e);
+    *exact = (significand & ((std::uint64_t{1} << (52 - e)) - 1u)) == 0;
+  }
+  return true;
+}
+
+// Integer v inside [s.min, s.max] as real numbers: v >= ceil(min) and v <= floor(max).
+bool integer_in_range(const SignalDef& s, std::uint64_t v) {
+  std::uint64_t hi = 0, lo = 0;
+  bool hi_exact = false, lo_exact = false;
+  if (!floor_u64(s.max, &hi, &hi_exact) || v > hi) return false;
+  if (!floor_u64(s.min, &lo, &lo_exact)) return order_key(s.min) <= 0;  // min < 0 (or NaN)
+  return lo_exact ? v >= lo : v > lo;
+}
+
+}  // namespace
+
 bool in_range(const SignalDef& s, double value) {
-  // Written so that NaN fails (every comparison with NaN is false).
-  return value >= s.min && value <= s.max;
+  // The same as value >= s.min && value <= s.max (NaN fails) for the finite bounds of the
+  // catalogue, in integer operations.
+  const std::int64_t k = order_key(value);
+  return k >= order_key(s.min) && k <= order_key(s.max);
+}
+
+bool is_integer_signal(const SignalDef& s) {
+  // scale == 1 and offset == 0 (either zero), compared as bit patterns.
+  constexpr std::int64_t kOneKey = std::int64_t{0x3FF} << 52;
+  return s.type == SignalType::kUnsigned && order_key(s.scale) == kOneKey &&
+         order_key(s.offset) == 0;
+}
+
+bool encode_unsigned(const SignalDef& s, std::uint64_t value, std::uint8_t* buf, std::size_t size,
+                     std::size_t base_bit) {
+  if (!is_integer_signal(s) || !integer_in_range(s, value)) return false;
+  if (s.bits < 64 && (value >> s.bits) != 0) return false;
+  return put_bits(buf, size, base_bit + s.start_bit, s.bits, value);
+}
+
+bool decode_unsigned(const SignalDef& s, const std::uint8_t* buf, std::size_t size,
+                     std::uint64_t* value, std::size_t base_bit) {
+  std::uint64_t raw = 0;
+  if (!is_integer_signal(s) || !get_bits(buf, size, base_bit + s.start_bit, s.bits, &raw)) {
+    return false;
+  }
+  if (!integer_in_range(s, raw)) return false;
+  *value = raw;
+  return true;
 }
 
 bool encode_signal(const SignalDef& s, double value, std::uint8_t* buf, std::size_t size,

@@ -119,6 +119,56 @@ TEST_CASE("signal codec: every signal round-trips at both ends of its range and 
   }
 }
 
+TEST_CASE("range checks without floating-point arithmetic agree with the double comparisons") {
+  const double inf = std::numeric_limits<double>::infinity();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double tiny = std::numeric_limits<double>::denorm_min();
+  for (const MessageDef& d : kCatalogue) {
+    const SignalDef* groups[2] = {d.signals, d.group};
+    const std::uint8_t counts[2] = {d.signal_count, d.group_count};
+    for (int g = 0; g < 2; ++g) {
+      for (std::uint8_t i = 0; i < counts[g]; ++i) {
+        const SignalDef& s = groups[g][i];
+        INFO(d.name << "." << s.name);
+        // in_range compares bit patterns: the same verdict as min <= v <= max, NaN refused.
+        for (double v : {s.min, s.max, std::nextafter(s.min, -inf), std::nextafter(s.max, inf), 0.0,
+                         -0.0, tiny, -tiny, 0.5 * (s.min + s.max), inf, -inf, nan, -nan}) {
+          INFO("value " << v);
+          REQUIRE(in_range(s, v) == (v >= s.min && v <= s.max));
+        }
+        if (!is_integer_signal(s)) continue;
+        // Integer signals: the integer path writes the bits the double path writes, reads back
+        // the integer exactly, and refuses what lies outside the range.
+        const auto lo = static_cast<std::uint64_t>(s.min);
+        const auto hi = static_cast<std::uint64_t>(s.max);
+        for (std::uint64_t v : {lo, hi, lo + (hi - lo) / 2}) {
+          std::uint8_t a[kMaxPayloadBytes] = {};
+          std::uint8_t b[kMaxPayloadBytes] = {};
+          std::uint64_t back = ~std::uint64_t{0};
+          REQUIRE(encode_unsigned(s, v, a, sizeof a));
+          REQUIRE(encode_signal(s, static_cast<double>(v), b, sizeof b));
+          REQUIRE(std::memcmp(a, b, sizeof a) == 0);
+          REQUIRE(decode_unsigned(s, a, sizeof a, &back));
+          REQUIRE(back == v);
+        }
+        std::uint8_t buf[kMaxPayloadBytes] = {};
+        REQUIRE_FALSE(encode_unsigned(s, hi + 1, buf, sizeof buf));
+        if (lo > 0) REQUIRE_FALSE(encode_unsigned(s, lo - 1, buf, sizeof buf));
+        // A raw field above the range (where the field has room for one) is refused on decode.
+        if (s.bits == 64 || hi + 1 < (std::uint64_t{1} << s.bits)) {
+          REQUIRE(put_bits(buf, sizeof buf, s.start_bit, s.bits, hi + 1));
+          std::uint64_t back = 0;
+          REQUIRE_FALSE(decode_unsigned(s, buf, sizeof buf, &back));
+        }
+      }
+    }
+  }
+  // Not an integer signal: the integer path refuses it rather than guess a scale.
+  std::uint8_t buf[kMaxPayloadBytes] = {};
+  REQUIRE_FALSE(encode_unsigned(kForceCommandSignals[1], 0, buf, sizeof buf));
+  REQUIRE_FALSE(encode_unsigned(kControllerStatusSignals[10], 0, buf, sizeof buf));
+}
+
 TEST_CASE("every message round-trips through frames at the limits of its range, FD and classic") {
   for (FrameMode mode : {FrameMode::kFd, FrameMode::kClassic}) {
     INFO("mode " << (mode == FrameMode::kFd ? "FD" : "classic"));
