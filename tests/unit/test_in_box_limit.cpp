@@ -133,8 +133,10 @@ TEST_CASE("The ratio columns are computed from the run's convergence times and t
   // The summary carries both sides, and the merge takes the median over (seed, vehicle), not the
   // median of the per-seed medians: seeds {1, 1, 5} and {2, 2, 2} -> 2 (medians 1 and 2 -> 1).
   const fs::path dir = auv::test::scratch_dir("in_box_limit", "merge");
-  std::ofstream(dir / "s1.json") << summary_json(summary_with({1, 1, 5}, {1, 1, 1}), "t", "x");
-  std::ofstream(dir / "s2.json") << summary_json(summary_with({2, 2, 2}, {1, 1, 1}), "t", "x");
+  std::ofstream(dir / "s1.json") << summary_json(summary_with({1, 1, 5}, {1, 1, 1}), "t", "x", 1,
+                                                 "");
+  std::ofstream(dir / "s2.json") << summary_json(summary_with({2, 2, 2}, {1, 1, 1}), "t", "x", 2,
+                                                 "");
   const SchemeRow s1 = read_summary_row((dir / "s1.json").string());
   const SchemeRow s2 = read_summary_row((dir / "s2.json").string());
   REQUIRE(s1.values[kLimitRatio] == Approx(1.0));
