@@ -8,7 +8,9 @@
 namespace auv::sim {
 namespace {
 
+// An absent vehicle ([[fleet_event]]) is not held to the band.
 bool within(const VehicleSample& v, const MetricThresholds& th) {
+  if (!v.present) return true;
   return v.position_error <= th.position && std::fabs(v.eta_error[3]) <= th.angle &&
          std::fabs(v.eta_error[4]) <= th.angle;
 }
@@ -69,10 +71,12 @@ Summary summarize(const RunLog& log, const MetricThresholds& th) {
   }
 
   double sum_sq = 0, tracked_sum = 0;
-  std::size_t tracked_count = 0;
+  std::size_t tracked_count = 0, present_count = 0;
   for (std::size_t k = 0; k < steps; ++k) {
     for (std::size_t i = 0; i < n; ++i) {
       const VehicleSample& v = log.steps[k][i];
+      if (!v.present) continue;  // out of the fleet: stopped, its commands discarded
+      ++present_count;
       sum_sq += v.position_error * v.position_error;
       if (log.t[k] >= th.steady_from) {
         s.steady_max_error = std::max(s.steady_max_error, v.position_error);
@@ -106,7 +110,9 @@ Summary summarize(const RunLog& log, const MetricThresholds& th) {
       }
     }
   }
-  s.rms_position_error = std::sqrt(sum_sq / static_cast<double>(steps * n));
+  if (present_count > 0) {
+    s.rms_position_error = std::sqrt(sum_sq / static_cast<double>(present_count));
+  }
   const PlantRateBoxes& b = log.plant_rate;
   s.force_time_outside = static_cast<double>(b.force_steps) * b.step;
   s.velocity_time_outside = static_cast<double>(b.velocity_steps) * b.step;

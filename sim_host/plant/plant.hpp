@@ -45,6 +45,8 @@ class Plant {
 
   Vec5d saturate(const Vec5d& tau) const;
   const PlantState& state() const { return x_; }
+  // Puts the vehicle at x (a vehicle stopped when it leaves the fleet, or launched when it joins).
+  void reset(const PlantState& x) { x_ = x; }
   const PlantSpec& spec() const { return spec_; }
 
  private:

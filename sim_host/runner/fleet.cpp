@@ -65,6 +65,26 @@ Fleet::Fleet(const Scenario& s)
     x0.nu = s.vehicles[i].nu0;
     plants_.emplace_back(plant_spec(s, i), x0);
     nav_rng_.emplace_back(sub_seed(s.seed, 2, i));
+    present_.push_back(auv::sim::in_fleet(s.fleet_events, i, 0.0));
+  }
+}
+
+void Fleet::apply_fleet_events(double t) {
+  for (std::size_t i = 0; i < plants_.size(); ++i) {
+    const bool now = auv::sim::in_fleet(s_.fleet_events, i, t);
+    if (now == present_[i]) continue;
+    PlantState x = plants_[i].state();
+    x.nu = Vec5d::Zero();
+    if (now) {
+      // The joining event in force at t (the last "joins" of this vehicle not after t).
+      for (const FleetEvent& e : s_.fleet_events) {
+        if (e.vehicle == i && e.kind == FleetEventKind::kJoins && e.at <= t + 1e-9 && e.has_pose) {
+          x.eta = e.pose;
+        }
+      }
+    }
+    plants_[i].reset(x);
+    present_[i] = now;
   }
 }
 
@@ -98,11 +118,14 @@ VehicleSample Fleet::sample(std::size_t i, double t, const ReferenceSample& r, c
   v.position_error = v.eta_error.head<3>().norm();
   v.tau_d_true = plants_[i].lumped_disturbance(nominal_, t, v.tau_applied);
   v.diag = diag;
+  v.present = present_[i];
   return v;
 }
 
 void Fleet::step(double t, double dt, const std::vector<Vec5d>& tau_hold) {
-  for (std::size_t i = 0; i < plants_.size(); ++i) plants_[i].step(t, dt, tau_hold[i]);
+  for (std::size_t i = 0; i < plants_.size(); ++i) {
+    if (present_[i]) plants_[i].step(t, dt, tau_hold[i]);
+  }
 }
 
 }  // namespace auv::sim

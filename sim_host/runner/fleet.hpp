@@ -41,14 +41,22 @@ class Fleet {
   VehicleSample sample(std::size_t i, double t, const ReferenceSample& r, const Vec5d& tau_cmd,
                        const Vec5d& tau_delivered, const StepDiagnostics& diag) const;
 
-  // Advances every plant by dt with its held command.
+  // Advances every plant in the fleet by dt with its held command; a vehicle out of the fleet
+  // ([[fleet_event]]) stays where it stopped.
   void step(double t, double dt, const std::vector<Vec5d>& tau_hold);
+
+  // Applies the fleet events at t: a vehicle that has left is stopped where it is (zero
+  // velocity), one that joins enters at its stated pose (or where it is) at rest. Call once per
+  // plant step before sampling.
+  void apply_fleet_events(double t);
+  bool in_fleet(std::size_t i) const { return present_[i]; }
 
  private:
   const Scenario& s_;
   Model5d nominal_;
   std::vector<Plant> plants_;
   std::vector<Rng> nav_rng_;
+  std::vector<bool> present_;
 };
 
 }  // namespace auv::sim

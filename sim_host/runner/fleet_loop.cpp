@@ -48,7 +48,12 @@ class Progress {
 RunLog run_fleet(const Scenario& s, Transport& transport, const LoopOptions& options,
                  FaultCounts* counts) {
   Fleet fleet(s);
-  FaultPlan faults(s.faults, s.seed, s.vehicles.size(), s.nav_period, s.control_period);
+  // A vehicle out of the fleet has a silent interface, as under bus_off.
+  std::vector<FaultSpec> all_faults = s.faults;
+  for (const FaultSpec& f : absence_faults(s.fleet_events, s.vehicles.size(), s.duration)) {
+    all_faults.push_back(f);
+  }
+  FaultPlan faults(all_faults, s.seed, s.vehicles.size(), s.nav_period, s.control_period);
   transport.set_faults(&faults);
   const std::size_t n = fleet.size();
   const std::uint64_t nav_every = ticks(s.nav_period, s.plant_step);
@@ -76,6 +81,7 @@ RunLog run_fleet(const Scenario& s, Transport& transport, const LoopOptions& opt
     const time_us t_us = micros(t);
     last_t = t_us;
     const bool control = k % ctrl_every == 0;
+    if (!s.fleet_events.empty()) fleet.apply_fleet_events(t);
     transport.tick(k, t_us);
 
     if (k % nav_every == 0) {
@@ -105,6 +111,7 @@ RunLog run_fleet(const Scenario& s, Transport& transport, const LoopOptions& opt
       progress.update(k, total, t);
     }
     for (std::size_t i = 0; i < n; ++i) {
+      if (!fleet.in_fleet(i)) continue;  // stopped out of the mission: not measured
       const PlantState& x = fleet.plant(i).state();
       log.check_plant_step(x.eta, x.nu, tau_hold[i]);
     }

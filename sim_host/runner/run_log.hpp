@@ -22,6 +22,7 @@ struct VehicleSample {
   double position_error;  // |p - p_ir| (m)
   Vec5d tau_d_true;       // true lumped disturbance (4) w.r.t. the nominal model (truth only)
   StepDiagnostics diag;   // what the controller reported (empty when it is not visible)
+  bool present = true;    // in the fleet ([[fleet_event]]); an absent sample is not measured
 };
 
 // The force, velocity and state boxes checked on the true state at every plant step (not only

@@ -80,6 +80,7 @@ class InProcessTransport final : public Transport {
       const Status st = controllers_[i].configure(cfg);
       links_[i].reset(cfg.neighbours.count, cfg.control_period + cfg.control_period / 2,
                       5 * cfg.control_period);  // the CAN SIL's vehicles' neighbour_timeout
+      in_fleet_[i] = in_fleet(s.fleet_events, i, 0.0);
       if (st != Status::kOk) {
         const ObserverCheck oc = check(observer_settings(cfg));
         throw std::runtime_error(
@@ -90,7 +91,15 @@ class InProcessTransport final : public Transport {
   }
 
   void start(const ReferencePath&) override {}  // the reference is part of the configuration
-  void deliver_nav(std::size_t i, const NavSolution& nav) override { controllers_[i].on_nav(nav); }
+  void deliver_nav(std::size_t i, const NavSolution& nav) override {
+    // A vehicle (re)joining the fleet starts afresh, as a vehicle's safe mode forgets its
+    // estimates and plans while its navigation is missing (firmware/app/vehicle_app.hpp).
+    if (!in_fleet_[i]) {
+      (void)controllers_[i].configure(controller_config(s_, i));
+      in_fleet_[i] = true;
+    }
+    controllers_[i].on_nav(nav);
+  }
 
   void control_step(time_us t, std::vector<StepOutcome>* out) override {
     const std::size_t n = controllers_.size();
@@ -117,6 +126,7 @@ class InProcessTransport final : public Transport {
     }
     pending_.resize(kept);
     for (std::size_t j = 0; j < n; ++j) {
+      if (!in_fleet(s_.fleet_events, j, t_s)) in_fleet_[j] = false;
       const NeighbourLiveness::Changes c = links_[j].update(t);
       for (std::uint8_t k = 0; k < links_[j].count(); ++k) {
         if ((c.dropped >> k) & 1u) controllers_[j].drop_neighbour(k);
@@ -162,6 +172,7 @@ class InProcessTransport final : public Transport {
   std::uint64_t step_ = 0;
   time_us prev_t_ = 0;  // the previous control instant (the receive clock of its broadcasts)
   std::vector<NeighbourLiveness> links_ = std::vector<NeighbourLiveness>(controllers_.size());
+  std::vector<bool> in_fleet_ = std::vector<bool>(controllers_.size(), true);
 };
 
 }  // namespace

@@ -149,4 +149,60 @@ std::vector<FaultSpec> read_faults(const std::string& file, const toml::node& fa
   return out;
 }
 
+std::vector<FleetEvent> read_fleet_events(const std::string& file, const toml::node& events,
+                                          std::size_t vehicles, double duration, double z_min,
+                                          double z_max, double theta_max) {
+  const toml::array* a = events.as_array();
+  if (a == nullptr || !a->is_array_of_tables()) {
+    throw ScenarioError(file + ": field 'fleet_event': expected [[fleet_event]] tables");
+  }
+  std::vector<FleetEvent> out;
+  std::vector<double> last_at(vehicles, -1.0);
+  std::vector<int> last_kind(vehicles, -1);
+  for (std::size_t n = 0; n < a->size(); ++n) {
+    EntryReader r(file, *a->get(n)->as_table(), "fleet_event[" + std::to_string(n) + "]");
+    FleetEvent e;
+    const std::string kind = r.string("kind");
+    if (kind == "lost") {
+      e.kind = FleetEventKind::kLost;
+    } else if (kind == "joins") {
+      e.kind = FleetEventKind::kJoins;
+    } else {
+      r.fail("kind", "unknown fleet event \"" + kind + "\"; expected one of: lost, joins");
+    }
+    e.vehicle =
+        static_cast<std::size_t>(r.integer("vehicle", 1, static_cast<std::int64_t>(vehicles))) - 1;
+    e.at = r.in_range("at", 0.0, duration);
+    if (!(e.at < duration))
+      r.fail("at", "expected a time before the end (" + fmt(duration) + " s)");
+    const std::size_t i = e.vehicle;
+    if (!(e.at > last_at[i])) {
+      r.fail("at", "expected a time after vehicle " + std::to_string(i + 1) +
+                       "'s previous event (" + fmt(last_at[i]) + " s)");
+    }
+    const int k = static_cast<int>(e.kind);
+    if (last_kind[i] == k) {
+      r.fail("kind", "vehicle " + std::to_string(i + 1) + " is already " +
+                         (e.kind == FleetEventKind::kLost ? "lost" : "in the fleet") +
+                         " (events alternate lost / joins)");
+    }
+    if (e.kind == FleetEventKind::kJoins && r.has("pose")) {
+      e.has_pose = true;
+      e.pose = r.vec5("pose");
+      if (!(e.pose[2] >= z_min && e.pose[2] <= z_max)) {
+        r.fail("pose", "depth " + fmt(e.pose[2]) + " outside [" + fmt(z_min) + ", " + fmt(z_max) +
+                           "] (limits)");
+      }
+      if (!(std::fabs(e.pose[3]) <= theta_max)) {
+        r.fail("pose", "pitch " + fmt(e.pose[3]) + " outside the pitch box " + fmt(theta_max));
+      }
+    }
+    r.finish(kind);
+    last_at[i] = e.at;
+    last_kind[i] = k;
+    out.push_back(e);
+  }
+  return out;
+}
+
 }  // namespace auv::sim

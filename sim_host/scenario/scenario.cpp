@@ -536,6 +536,10 @@ Scenario load_scenario(const std::string& path) {
     }
   }
   if (r.has("faults")) s.faults = read_faults(path, r.node("faults"), s.vehicles.size());
+  if (r.has("fleet_event")) {
+    s.fleet_events = read_fleet_events(path, r.node("fleet_event"), s.vehicles.size(), s.duration,
+                                       s.z_min, s.z_max, s.theta_max);
+  }
   // The mission tables (sim_host/scenario/mission.cpp), checked against [limits].
   for (const char* key : {"path", "formation_transition", "formation_change"}) {
     if (r.has(key)) (void)r.node(key);

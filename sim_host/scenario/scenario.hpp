@@ -11,6 +11,7 @@
 
 #include "firmware/control/controller_config.hpp"
 #include "sim_host/faults/fault_spec.hpp"
+#include "sim_host/faults/fleet_event.hpp"
 #include "sim_host/plant/current.hpp"
 #include "sim_host/plant/disturbance.hpp"
 #include "sim_host/scenario/mission.hpp"
@@ -84,6 +85,8 @@ struct Scenario {
 
   // Injected faults ([[faults]], docs/scenario.md); empty: a fault-free run.
   std::vector<FaultSpec> faults;
+  // Fleet changes ([[fleet_event]]): vehicles lost and joining; empty: the fleet is fixed.
+  std::vector<FleetEvent> fleet_events;
 };
 
 // Loads and validates a scenario file. Throws ScenarioError naming the field on any problem.
