@@ -8,19 +8,19 @@
 set -eu
 OUT=${1:-results}
 SIL=build/host/sim_host/auv_sil
-mkdir -p docs/figures/missions
+mkdir -p docs/figures/missions "$OUT"
 for s in lawnmower4 waypoint_diamond_to_line fleet_lost_rejoin; do
-  nice "$SIL" compare -s "sim_host/scenarios/$s.toml" -o "$OUT" --no-plots > "$OUT.$s.log" 2>&1
+  nice "$SIL" compare -s "sim_host/scenarios/$s.toml" -o "$OUT" --no-plots > "$OUT/$s.log" 2>&1
   /usr/bin/python3 scripts/plot_topview.py "$OUT/$s" "docs/figures/missions/${s}_topview.png"
   /usr/bin/python3 - "$s" "$OUT/$s/table.md" docs/results.md <<'PY'
 import re, sys
 name, table, doc = sys.argv[1:]
 text = open(doc).read()
-rows = open(table).read().strip()
-pat = re.compile(r"(<!-- table:%s -->\n).*?(\n<!-- /table:%s -->)" % (name, name), re.S)
+rows = "\n".join(l for l in open(table).read().splitlines() if l.startswith("|"))
+pat = re.compile(r"(<!-- table:%s -->\n)(?:.*?\n)?(<!-- /table:%s -->)" % (name, name), re.S)
 if not pat.search(text):
     sys.exit("missions_results.sh: no <!-- table:%s --> markers in %s" % (name, doc))
-open(doc, "w").write(pat.sub(lambda m: m.group(1) + rows + m.group(2), text))
+open(doc, "w").write(pat.sub(lambda m: m.group(1) + rows + "\n" + m.group(2), text))
 PY
 done
 echo "commit: $(git rev-parse --short HEAD)"

@@ -40,7 +40,13 @@ def main(argv):
         for i in range(vehicles(r)):
             c = AUV_COLOURS[i % len(AUV_COLOURS)]
             ax.plot(r[f"xr_{i+1}"], r[f"yr_{i+1}"], color=c, lw=0.6, ls="--")
-            ax.plot(r[f"x_{i+1}"], r[f"y_{i+1}"], color=c, lw=1.0, label=f"AUV {i+1}")
+            # A vehicle that rejoins the fleet elsewhere ([[fleet_event]] pose) jumps: no line
+            # across the jump (no vehicle moves 1 m in one control period).
+            x = np.array(r[f"x_{i+1}"], dtype=float)
+            y = np.array(r[f"y_{i+1}"], dtype=float)
+            jump = np.hypot(np.diff(x), np.diff(y)) > 1.0
+            x[1:][jump] = np.nan
+            ax.plot(x, y, color=c, lw=1.0, label=f"AUV {i+1}")
             ax.plot(r[f"x_{i+1}"][::every], r[f"y_{i+1}"][::every], "o", color=c, ms=2.5)
         ax.set_title(label(s), fontsize=9)
         ax.set_xlabel("x (m)")

@@ -67,7 +67,10 @@ TEST_CASE("fleet events load; who is in the fleet when") {
   REQUIRE(in_fleet(s.fleet_events, 1, 120.0));
   REQUIRE(in_fleet(s.fleet_events, 0, 100.0));
   // A first event "joins": out of the fleet from the start (a late joiner).
-  const std::vector<FleetEvent> late{{FleetEventKind::kJoins, 0, 10.0, false, {}}};
+  FleetEvent join;
+  join.kind = FleetEventKind::kJoins;
+  join.at = 10.0;
+  const std::vector<FleetEvent> late{join};
   REQUIRE_FALSE(in_fleet(late, 0, 0.0));
   REQUIRE(in_fleet(late, 0, 10.0));
   const std::vector<FaultSpec> off = absence_faults(late, 1, 50.0);
