@@ -54,7 +54,7 @@ TEST_CASE("min_time: AUV 3 of the paper scenario, IPOPT answer checked on the tr
 
   // Not faster than going straight at the largest speed the linear velocity box allows.
   const ControllerConfig cfg = controller_config(s, i);
-  const ReferenceSample ref = helix_reference(cfg.reference, static_cast<real_t>(r.time));
+  const ReferenceSample ref = reference_at(cfg.reference, static_cast<real_t>(r.time));
   const Vec5d slot = ref.eta.cast<double>() + cfg.offset.cast<double>();
   const double dist = (slot.head<3>() - s.vehicles[i].eta0.head<3>()).norm();
   CHECK(r.time >= (dist - o.band_position) / s.nu_max.head<3>().norm());
