@@ -16,6 +16,7 @@
 #include "sim_host/metrics/metrics.hpp"
 #include "sim_host/runner/sil_runner.hpp"
 #include "sim_host/scenario/scenario.hpp"
+#include "tests/support/scenario_variant.hpp"
 
 using namespace auv;
 using namespace auv::sim;
@@ -26,22 +27,9 @@ namespace {
 const std::string kScenario =
     std::string(AUV_SOURCE_DIR) + "/sim_host/scenarios/fleet_lost_rejoin.toml";
 
-std::string read(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
 // The shipped scenario with `from` replaced by `to`, written to a temporary file.
 std::string variant(const std::string& from, const std::string& to, const std::string& tag) {
-  std::string text = read(kScenario);
-  const auto pos = text.find(from);
-  REQUIRE(pos != std::string::npos);
-  text.replace(pos, from.size(), to);
-  const fs::path p = fs::temp_directory_path() / ("auv_fleet_" + tag + ".toml");
-  std::ofstream(p) << text;
-  return p.string();
+  return auv::test::scenario_variant(kScenario, from, to, "fleet_" + tag);
 }
 
 void require_refused(const std::string& file, const std::string& field) {

@@ -11,6 +11,7 @@
 #include "sim_host/runner/fleet.hpp"
 #include "sim_host/runner/sil_runner.hpp"
 #include "sim_host/scenario/scenario.hpp"
+#include "tests/support/scenario_variant.hpp"
 
 using namespace auv;
 using namespace auv::sim;
@@ -20,31 +21,13 @@ namespace {
 
 const std::string kDir = std::string(AUV_SOURCE_DIR) + "/sim_host/scenarios/";
 
-std::string read(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
 std::string variant(const std::string& base, const std::string& from, const std::string& to,
                     const std::string& tag) {
-  std::string text = read(kDir + base);
-  const auto pos = text.find(from);
-  REQUIRE(pos != std::string::npos);
-  text.replace(pos, from.size(), to);
-  const fs::path p = fs::temp_directory_path() / ("auv_mission_" + tag + ".toml");
-  std::ofstream(p) << text;
-  return p.string();
+  return auv::test::scenario_variant(kDir + base, from, to, "mission_" + tag);
 }
 
 std::string error_of(const std::string& path) {
-  try {
-    load_scenario(path);
-  } catch (const ScenarioError& e) {
-    return e.what();
-  }
-  return "";
+  return auv::test::load_error(path);
 }
 
 }  // namespace
