@@ -541,6 +541,10 @@ class CanTransport final : public Transport {
         }
         ++res_.nodes.restarts;
         event(i, "firmware restarted (from its vehicle file)");
+        // A restarted firmware's clock starts at 0, so it takes a TimeSync from mid-mission only
+        // when a second one confirms it (Decoder::accept_sync): a plain sync at t goes out first
+        // and this instant's step sync confirms it, so the firmware steps at t like the others.
+        send_time_sync(t, 0);
         have = NodeState::kRunning;
       }
       if (have == NodeState::kRunning && want == NodeState::kStopped) {
