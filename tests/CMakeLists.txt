@@ -52,7 +52,10 @@ foreach(src ${AUV_UNIT_TESTS})
     target_compile_definitions(${name} PRIVATE AUV_SIL_EXE="$<TARGET_FILE:auv_sil>")
     add_dependencies(${name} auv_sil)
   endif()
-  catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES LABELS unit)
+  # --warn NoTests: a test whose name the discovery split (a ';' in a Catch2 name is a CMake list
+  # separator) matches no case and must fail, not pass having run nothing.
+  catch_discover_tests(${name} TEST_PREFIX "${name}:" EXTRA_ARGS --warn NoTests PROPERTIES LABELS
+                       unit)
 endforeach()
 
 # auv_can_sil refuses a bad --inject argument with a message (no uncaught exception).

@@ -99,7 +99,7 @@ struct Bench {
 
 }  // namespace
 
-TEST_CASE("app: autostart runs; safe and idle commands give zero force; run resumes") {
+TEST_CASE("app: autostart runs, safe and idle commands give zero force, run resumes") {
   const sim::Scenario s = paper();
   Bench b(sim::app_config(s, 1, can::FrameMode::kFd));
   REQUIRE(b.period().mode == VehicleMode::kRun);
@@ -231,7 +231,7 @@ TEST_CASE("app: a navigation sample stamped in the future is refused, not latche
   REQUIRE(b.last_force().isZero(0.0));
 }
 
-TEST_CASE("app: a TimeSync from the future is refused; only the time master ends the run") {
+TEST_CASE("app: a TimeSync from the future is refused, only the time master ends the run") {
   const sim::Scenario s = paper();
   Bench b(sim::app_config(s, 1, can::FrameMode::kFd));
   REQUIRE(b.period().mode == VehicleMode::kRun);
@@ -274,7 +274,7 @@ TEST_CASE("app: a TimeSync from the future is refused; only the time master ends
   REQUIRE(t == m.t);
 }
 
-TEST_CASE("app: a leader reference the laws cannot use is refused; the last good one stays") {
+TEST_CASE("app: a leader reference the laws cannot use is refused, the last good one stays") {
   const sim::Scenario s = paper();
   Bench b(sim::app_config(s, 1, can::FrameMode::kFd));
   Bench ref(sim::app_config(s, 1, can::FrameMode::kFd));

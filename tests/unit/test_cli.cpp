@@ -119,7 +119,7 @@ TEST_CASE("scenario.name must be a plain folder name") {
   REQUIRE_FALSE(check_results_name(s).empty());
 }
 
-TEST_CASE("a run's log must fit in memory; the bound is stated") {
+TEST_CASE("a run's log must fit in memory, the bound is stated") {
   Scenario s = load_scenario(kPaper);
   REQUIRE(check_run_size(s).empty());
   // The paper run: 3001 control instants of 4 vehicles, a few MiB.

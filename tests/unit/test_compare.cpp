@@ -124,7 +124,7 @@ TEST_CASE("without overrides the results keep the scenario file as given") {
           std::string::npos);
 }
 
-TEST_CASE("Same seed => identical table bytes; another seed changes the harder sea") {
+TEST_CASE("Same seed => identical table bytes, another seed changes the harder sea") {
   const fs::path a = scratch("det_a"), b = scratch("det_b"), c = scratch("det_c");
   auto run = [](const fs::path& dir, long long seed) {
     CompareOptions o = quiet_compare(kHarder, dir);

@@ -44,7 +44,7 @@ void require_refused(const std::string& file, const std::string& field) {
 
 }  // namespace
 
-TEST_CASE("fleet events load; who is in the fleet when") {
+TEST_CASE("fleet events load, who is in the fleet when") {
   const Scenario s = load_scenario(kScenario);
   REQUIRE(s.fleet_events.size() == 3);
   REQUIRE(in_fleet(s.fleet_events, 2, 59.9));

@@ -169,7 +169,7 @@ TEST_CASE(
   REQUIRE_FALSE(fs::exists(o.out_root));
 }
 
-TEST_CASE("CAN SIL: a vehicle killed and restarted; neighbours drop it and take it back") {
+TEST_CASE("CAN SIL: a vehicle killed and restarted, neighbours drop it and take it back") {
   const double kill = 4.0, back = 8.0;
   const Scenario clean = short_paper({});
   const Scenario s = short_paper({node_fault(FaultKind::kNodeKill, 1, kill, back)});
@@ -228,7 +228,7 @@ TEST_CASE("CAN SIL: a vehicle killed and restarted; neighbours drop it and take 
   REQUIRE(r.status.back()[1].mode == VehicleMode::kRun);
 }
 
-TEST_CASE("CAN SIL: a vehicle stopped within grace continues; beyond grace it is killed") {
+TEST_CASE("CAN SIL: a vehicle stopped within grace continues, beyond grace it is killed") {
   FaultSpec brief = node_fault(FaultKind::kNodeStop, 2, 6.0, 6.5);
   FaultSpec hung = node_fault(FaultKind::kNodeStop, 3, 10.0, 14.0);
   brief.grace = hung.grace = 1.0;

@@ -68,7 +68,7 @@ TEST_CASE("offsets: the blend keeps offset velocity and acceleration inside the 
           f.s.change[0].relative[0]);
 }
 
-TEST_CASE("offsets: continuous at both ends; derivatives match central differences") {
+TEST_CASE("offsets: continuous at both ends, derivatives match central differences") {
   Fixture f;
   const double T = static_cast<double>(f.s.change[0].duration);
   // Across the ends: S' = S'' = 0 there, so d, d', d'' change by at most 2 e max|next derivative|

@@ -373,7 +373,7 @@ TEST_CASE("multi-frame reassembly: loss, reordering and duplication of frames") 
       REQUIRE(same(got[0].trajectory, b));
       REQUIRE(d.drops()[DropReason::kTruncated] == 1);
     }
-    SECTION("a duplicated frame is dropped and counted; the transfer still completes") {
+    SECTION("a duplicated frame is dropped and counted, the transfer still completes") {
       Decoder d;
       std::vector<CanFrame> dup = fa;
       dup.insert(dup.begin() + 2, fa[1]);
@@ -664,7 +664,7 @@ TEST_CASE("transfer ids are committed only for decodable transfers") {
   }
 }
 
-TEST_CASE("navigation halves pair by stamp and transfer id; orphans are dropped and counted") {
+TEST_CASE("navigation halves pair by stamp and transfer id, orphans are dropped and counted") {
   Encoder enc;
   CanFrame f[4];
   NavSolution genuine;

@@ -130,7 +130,7 @@ TEST_CASE("each kind of bad field gives its own clear message") {
   REQUIRE(messages.size() == std::size(cases));  // every kind has its own message
 }
 
-TEST_CASE("the horizon is the compile-time one for every scheme; any other value is refused") {
+TEST_CASE("the horizon is the compile-time one for every scheme, any other value is refused") {
   // Before, a runtime horizon silently changed the broadcast length of backstepping and
   // ASTASMC while the DLMPCs refused it; now the file may only restate kDefaultHorizon.
   const std::string n = std::to_string(kDefaultHorizon);
