@@ -67,13 +67,22 @@ std::string limit_fingerprint(const Scenario& s, std::size_t vehicle) {
   h.add(p.current.period);
   h.add(p.current.phase);
   h.add_all(s.vehicles[vehicle].eta0);
-  // The moving slot, sampled: covers every reference parameter without listing them.
+  // The moving slot. A helix by its parameters (printed to 6 digits, so the float and double
+  // builds agree); a route sampled, which covers every parameter without listing them (in a
+  // float build its samples may differ in the 6th digit, so a route's limit is matched in the
+  // build that computed it).
   const ControllerConfig c = controller_config(s, vehicle);
   h.add_all(c.offset);
-  for (double t : {0.0, 7.3, 31.7, 120.0}) {
-    const ReferenceSample r = reference_at(c.reference, static_cast<real_t>(t));
-    h.add_all(r.eta);
-    h.add_all(r.eta_dot);
+  if (c.reference.kind == PathKind::kHelix) {
+    const HelixParams& hp = c.reference.helix;
+    for (real_t v : {hp.radius, hp.angular_rate, hp.climb_rate, hp.x_centre, hp.y_centre, hp.z0})
+      h.add(static_cast<double>(v));
+  } else {
+    for (double t : {0.0, 7.3, 31.7, 120.0}) {
+      const ReferenceSample r = reference_at(c.reference, static_cast<real_t>(t));
+      h.add_all(r.eta);
+      h.add_all(r.eta_dot);
+    }
   }
   h.add_all(s.nu_max);
   h.add_all(s.tau_max);
