@@ -24,6 +24,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <iostream>
 #include <thread>
 
@@ -185,9 +186,11 @@ int main(int argc, char** argv) {
       auto run_on = [&](auto& opened) {
         // The firmware processes start once the simulator is on the bus.
         if (!spawn.empty()) {
-          char tmpl[] = "/tmp/auv_can_sil_XXXXXX";
-          if (mkdtemp(tmpl) == nullptr)
-            throw std::runtime_error("cannot make a temporary directory");
+          // $TMPDIR if set (the vcan VM's scratch space), else /tmp.
+          std::string tmpl =
+              (std::filesystem::temp_directory_path() / "auv_can_sil_XXXXXX").string();
+          if (mkdtemp(tmpl.data()) == nullptr)
+            throw std::runtime_error("cannot make a temporary directory " + tmpl);
           spawn_dir = tmpl;
           const std::vector<std::string> files =
               auv::sim::write_vehicle_files(s, spawn_dir, file_opt);
