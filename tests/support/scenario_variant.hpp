@@ -13,14 +13,14 @@
 
 namespace auv::test {
 
-// `base` with its first `from` replaced by `to`, written to <tmp>/auv_<tag>.toml.
+// `base` with its first `from` replaced by `to`, written to a scratch file named after `tag`.
 inline std::string scenario_variant(const std::string& base, const std::string& from,
                                     const std::string& to, const std::string& tag) {
   std::string text = slurp(base);
   const auto pos = text.find(from);
   REQUIRE(pos != std::string::npos);
   text.replace(pos, from.size(), to);
-  const std::filesystem::path p = std::filesystem::temp_directory_path() / ("auv_" + tag + ".toml");
+  const std::filesystem::path p = scratch_file(tag + ".toml");
   std::ofstream(p) << text;
   return p.string();
 }

@@ -27,6 +27,13 @@ inline std::filesystem::path scratch_dir(const std::string& owner, const std::st
   return p;
 }
 
+// A path under the system's temporary folder, tagged with this process, so that test cases run
+// in parallel (ctest -j, or two builds at once) never write the same file.
+inline std::filesystem::path scratch_file(const std::string& name) {
+  return std::filesystem::temp_directory_path() /
+         ("auv_test_" + std::to_string(getpid()) + "_" + name);
+}
+
 // The bytes of a file ("" when it cannot be read).
 inline std::string slurp(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);

@@ -10,6 +10,7 @@
 #include "sim_host/runner/sil_runner.hpp"
 #include "sim_host/scenario/scenario.hpp"
 #include "tests/support/no_heap.hpp"
+#include "tests/support/scratch_files.hpp"
 
 using namespace auv;
 using namespace auv::sim;
@@ -57,15 +58,17 @@ TEST_CASE("same scenario and seed give byte-identical output") {
   Scenario s = load_scenario(kPaper);
   s.duration = 60;
   s.eta_noise = Vec5d::Constant(0.01);  // exercise the seeded noise path too
-  const fs::path dir = fs::temp_directory_path();
-  REQUIRE(write_run_csv((dir / "auv_det_a.csv").string(), run_sil(s)));
-  REQUIRE(write_run_csv((dir / "auv_det_b.csv").string(), run_sil(s)));
-  const std::string a = slurp(dir / "auv_det_a.csv"), b = slurp(dir / "auv_det_b.csv");
+  const fs::path fa = auv::test::scratch_file("det_a.csv"),
+                 fb = auv::test::scratch_file("det_b.csv");
+  REQUIRE(write_run_csv(fa.string(), run_sil(s)));
+  REQUIRE(write_run_csv(fb.string(), run_sil(s)));
+  const std::string a = slurp(fa), b = slurp(fb);
   REQUIRE(a.size() > 100000);
   REQUIRE(a == b);
   s.seed = 2;
-  REQUIRE(write_run_csv((dir / "auv_det_c.csv").string(), run_sil(s)));
-  REQUIRE(slurp(dir / "auv_det_c.csv") != a);  // and the seed really matters
+  const fs::path fc = auv::test::scratch_file("det_c.csv");
+  REQUIRE(write_run_csv(fc.string(), run_sil(s)));
+  REQUIRE(slurp(fc) != a);  // and the seed really matters
 }
 
 TEST_CASE("the controller's periodic path never touches the heap") {

@@ -12,6 +12,7 @@
 #include "sim_host/faults/fault_plan.hpp"
 #include "sim_host/runner/sil_runner.hpp"
 #include "sim_host/scenario/scenario.hpp"
+#include "tests/support/scratch_files.hpp"
 
 using namespace auv;
 using namespace auv::sim;
@@ -29,7 +30,7 @@ std::string paper_text() {
 }
 
 std::string write(const std::string& name, const std::string& text) {
-  const fs::path p = fs::temp_directory_path() / name;
+  const fs::path p = auv::test::scratch_file(name);
   std::ofstream(p) << text;
   return p.string();
 }

@@ -11,6 +11,7 @@
 #include "sim_host/plant/plant.hpp"
 #include "sim_host/runner/sil_runner.hpp"
 #include "sim_host/scenario/scenario.hpp"
+#include "tests/support/scratch_files.hpp"
 
 using namespace auv;
 using namespace auv::sim;
@@ -30,8 +31,7 @@ std::string slurp(const std::string& p) {
 
 // paper.toml plus `extra` appended (new tables only), written to a scratch file.
 std::string paper_plus(const std::string& name, const std::string& extra) {
-  const fs::path p = fs::temp_directory_path() /
-                     ("auv_test_harder_" + std::to_string(getpid()) + "_" + name + ".toml");
+  const fs::path p = auv::test::scratch_file("harder_" + name + ".toml");
   std::ofstream(p) << slurp(kPaper) << "\n" << extra;
   return p.string();
 }

@@ -16,6 +16,7 @@
 #include "sim_host/metrics/metrics.hpp"
 #include "sim_host/runner/sil_runner.hpp"
 #include "sim_host/scenario/scenario.hpp"
+#include "tests/support/scratch_files.hpp"
 
 using namespace auv;
 using namespace auv::sim;
@@ -29,7 +30,7 @@ std::string paper_with(const std::string& faults) {
   std::ifstream in(kPaper);
   std::stringstream ss;
   ss << in.rdbuf() << "\n" << faults;
-  const fs::path p = fs::temp_directory_path() / "auv_node_faults.toml";
+  const fs::path p = auv::test::scratch_file("node_faults.toml");
   std::ofstream(p) << ss.str();
   return p.string();
 }
@@ -159,7 +160,7 @@ TEST_CASE(
       paper_with("[[faults]]\nkind = \"node_stop\"\nvehicle = 3\nstart = 1\nend = 2\n");
   CompareOptions o;
   o.scenario_path = path;
-  o.out_root = (fs::temp_directory_path() / "auv_node_faults_out").string();
+  o.out_root = auv::test::scratch_file("node_faults_out").string();
   o.plots = false;
   o.quiet = true;
   fs::remove_all(o.out_root);

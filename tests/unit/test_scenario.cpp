@@ -147,7 +147,7 @@ TEST_CASE("the horizon is the compile-time one for every scheme, any other value
       const std::size_t at = text.find(from);
       REQUIRE(at != std::string::npos);
       text.replace(at, from.size(), "horizon = " + std::to_string(other));
-      const fs::path p = fs::temp_directory_path() / "auv_scenario_horizon.toml";
+      const fs::path p = auv::test::scratch_file("scenario_horizon_other.toml");
       std::ofstream(p) << text;
       const std::string msg = error_of(p.string());
       INFO(msg);
@@ -179,7 +179,7 @@ TEST_CASE("any fleet size from 1 to the compile-time maximum loads") {
       t << "[[vehicles]]\neta0 = [" << 3.0 * i << ", 0.0, -5.0, 0.0, 0.0]\noffset = [0.0, "
         << 4.0 * i << ", 0.0, 0.0, 0.0]\n";
     }
-    const fs::path p = fs::temp_directory_path() / ("auv_scenario_n" + std::to_string(n) + ".toml");
+    const fs::path p = auv::test::scratch_file("scenario_n" + std::to_string(n) + ".toml");
     std::ofstream(p) << t.str();
     const Scenario s = load_scenario(p.string());
     REQUIRE(s.vehicles.size() == n);
@@ -197,7 +197,7 @@ TEST_CASE("any fleet size from 1 to the compile-time maximum loads") {
   for (std::size_t i = 0; i < n; ++i) {
     t << "[[vehicles]]\neta0 = [0.0, 0.0, -5.0, 0.0, 0.0]\noffset = [0.0, 0.0, 0.0, 0.0, 0.0]\n";
   }
-  const fs::path p = fs::temp_directory_path() / "auv_scenario_too_many.toml";
+  const fs::path p = auv::test::scratch_file("scenario_too_many.toml");
   std::ofstream(p) << t.str();
   REQUIRE(error_of(p.string()).find("expected between 1 and 16 [[vehicles]] entries, got 17") !=
           std::string::npos);
@@ -205,13 +205,13 @@ TEST_CASE("any fleet size from 1 to the compile-time maximum loads") {
 
 TEST_CASE("auv_sil writes nothing for a rejected scenario") {
   const std::string path = variant("duration = 300.0", "duration = \"x\"", "cli");
-  const fs::path out = fs::temp_directory_path() / "auv_rejected_out";
+  const fs::path out = auv::test::scratch_file("rejected_out");
   fs::remove_all(out);
   const std::string cmd = std::string(AUV_SIL_EXE) + " -q -s " + path + " -o " + out.string() +
-                          " 2> " + (fs::temp_directory_path() / "auv_rejected.err").string();
+                          " 2> " + auv::test::scratch_file("rejected.err").string();
   const int rc = std::system(cmd.c_str());
   REQUIRE(rc != 0);
   REQUIRE_FALSE(fs::exists(out));
-  const std::string err = read((fs::temp_directory_path() / "auv_rejected.err").string());
+  const std::string err = read(auv::test::scratch_file("rejected.err").string());
   REQUIRE(err.find("field 'scenario.duration'") != std::string::npos);
 }
