@@ -306,9 +306,16 @@ const Field kFields[] = {
      [](Reader& r, const TomlValue& v) { return r.seconds(v, 10.0, &ctl(r).nav_period); }},
     {"timing", "horizon",
      [](Reader& r, const TomlValue& v) {
-       std::int64_t h = 0;
-       if (!r.integer(v, 1, static_cast<std::int64_t>(kMaxHorizon), &h)) return false;
-       ctl(r).horizon = static_cast<std::uint8_t>(h);
+       // The solvers' memory is sized for kDefaultHorizon and the broadcast length follows
+       // it, so the file may only restate it (as a scenario file may).
+       if (v.kind != TomlKind::kInteger) {
+         return r.fail("expected an integer, got %s", toml_kind_name(v.kind));
+       }
+       if (v.integer != static_cast<std::int64_t>(kDefaultHorizon)) {
+         return r.fail("expected %u (the MPC horizon is fixed when the firmware is built), got %lld",
+                       static_cast<unsigned>(kDefaultHorizon), static_cast<long long>(v.integer));
+       }
+       ctl(r).horizon = static_cast<std::uint8_t>(kDefaultHorizon);
        return true;
      }},
     {"timing", "nav_timeout",

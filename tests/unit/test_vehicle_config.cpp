@@ -162,7 +162,7 @@ TEST_CASE("vehicle config: a custom file sets what it says, without touching the
       "[timing]\n"
       "control_period = 0.2\n"
       "nav_period = 0.05\n"
-      "horizon = 12\n"
+      "horizon = 10\n"
       "nav_timeout = 0.25\n"
       "[formation]\n"
       "offsets = [ [1, 2, 3, 0, 0],   # vehicle 1\n"
@@ -197,7 +197,7 @@ TEST_CASE("vehicle config: a custom file sets what it says, without touching the
   REQUIRE_FALSE(c.realtime.lock_memory);
   REQUIRE(k.control_period == 200000);
   REQUIRE(k.nav_period == 50000);
-  REQUIRE(k.horizon == 12);
+  REQUIRE(k.horizon == kDefaultHorizon);
   REQUIRE(c.app.nav_timeout == 250000);
   REQUIRE(k.offset[0] == R(-1));
   REQUIRE(k.offset[1] == R(-2.5));
@@ -300,7 +300,11 @@ TEST_CASE("vehicle config: every bad file is refused with file, line, field and 
       {"[timing]\nnav_period = -1\n",
        "v.toml:2: field 'timing.nav_period': expected a duration in (0, 10] s, got -1"},
       {"[timing]\nhorizon = 21\n",
-       "v.toml:2: field 'timing.horizon': expected an integer in [1, 20], got 21"},
+       "v.toml:2: field 'timing.horizon': expected 10 (the MPC horizon is fixed when the firmware "
+       "is built), got 21"},
+      {"[timing]\nhorizon = 5\n",
+       "v.toml:2: field 'timing.horizon': expected 10 (the MPC horizon is fixed when the firmware "
+       "is built), got 5"},
       {"[observer]\nbeta3 = 5\n",
        "v.toml:2: field 'observer.beta3': expected beta3 < 2 alpha1 beta1 beta2 = 0.84 (Appendix "
        "A), got 5"},
