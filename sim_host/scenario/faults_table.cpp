@@ -1,97 +1,16 @@
 #include "sim_host/scenario/faults_table.hpp"
 
 #include <cmath>
-#include <set>
-#include <sstream>
 
 #include "sim_host/scenario/scenario.hpp"
+#include "sim_host/scenario/table_reader.hpp"
 
 namespace auv::sim {
 namespace {
 
 std::string fmt(double v) {
-  std::ostringstream o;
-  o << v;
-  return o.str();
+  return TableReader::fmt(v);
 }
-
-class EntryReader {
- public:
-  EntryReader(const std::string& file, const toml::table& t, std::string prefix)
-      : file_(file), t_(t), prefix_(std::move(prefix)) {}
-
-  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
-    throw ScenarioError(file_ + ": field '" + prefix_ + "." + key + "': " + what);
-  }
-  bool has(const std::string& key) const { return t_.contains(key); }
-  const toml::node& node(const std::string& key) {
-    used_.insert(key);
-    const toml::node* n = t_.get(key);
-    if (n == nullptr) fail(key, "missing (required)");
-    return *n;
-  }
-  double number(const std::string& key) {
-    const toml::node& n = node(key);
-    if (auto v = n.value_exact<double>()) {
-      if (!std::isfinite(*v)) fail(key, "expected a finite number");
-      return *v;
-    }
-    if (auto v = n.value_exact<int64_t>()) return static_cast<double>(*v);
-    fail(key, "expected a number");
-  }
-  double in_range(const std::string& key, double lo, double hi) {
-    const double v = number(key);
-    if (!(v >= lo && v <= hi)) {
-      fail(key, "expected a number in [" + fmt(lo) + ", " + fmt(hi) + "], got " + fmt(v));
-    }
-    return v;
-  }
-  std::int64_t integer(const std::string& key, std::int64_t lo, std::int64_t hi) {
-    const toml::node& n = node(key);
-    auto v = n.value_exact<int64_t>();
-    if (!v) fail(key, "expected an integer");
-    if (*v < lo || *v > hi) {
-      fail(key, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
-                    "], got " + std::to_string(*v));
-    }
-    return *v;
-  }
-  std::string string(const std::string& key) {
-    const toml::node& n = node(key);
-    auto v = n.value_exact<std::string>();
-    if (!v) fail(key, "expected a string");
-    return *v;
-  }
-  Eigen::Matrix<double, 5, 1> vec5(const std::string& key) {
-    const toml::array* a = node(key).as_array();
-    if (a == nullptr || a->size() != 5) fail(key, "expected an array of 5 numbers");
-    Eigen::Matrix<double, 5, 1> out;
-    for (std::size_t k = 0; k < 5; ++k) {
-      const toml::node& e = *a->get(k);
-      if (auto v = e.value_exact<double>()) {
-        if (!std::isfinite(*v)) fail(key, "element " + std::to_string(k) + ": expected finite");
-        out[static_cast<int>(k)] = *v;
-      } else if (auto iv = e.value_exact<int64_t>()) {
-        out[static_cast<int>(k)] = static_cast<double>(*iv);
-      } else {
-        fail(key, "element " + std::to_string(k) + ": expected a number");
-      }
-    }
-    return out;
-  }
-  void finish(const std::string& kind) const {
-    for (auto&& [k, v] : t_) {
-      const std::string key(k.str());
-      if (used_.count(key) == 0) fail(key, "unknown field (not valid for kind \"" + kind + "\")");
-    }
-  }
-
- private:
-  const std::string& file_;
-  const toml::table& t_;
-  std::string prefix_;
-  std::set<std::string> used_;
-};
 
 }  // namespace
 
@@ -103,7 +22,7 @@ std::vector<FaultSpec> read_faults(const std::string& file, const toml::node& fa
   }
   std::vector<FaultSpec> out;
   for (std::size_t n = 0; n < a->size(); ++n) {
-    EntryReader r(file, *a->get(n)->as_table(), "faults[" + std::to_string(n) + "]");
+    TableReader r(file, *a->get(n)->as_table(), "faults[" + std::to_string(n) + "]");
     FaultSpec f;
     const std::string kind = r.string("kind");
     if (!parse_fault_kind(kind, &f.kind)) {
@@ -156,7 +75,7 @@ std::vector<FaultSpec> read_faults(const std::string& file, const toml::node& fa
       default:
         break;
     }
-    r.finish(kind);
+    r.finish("kind \"" + kind + "\"");
     out.push_back(f);
   }
   return out;
@@ -173,7 +92,7 @@ std::vector<FleetEvent> read_fleet_events(const std::string& file, const toml::n
   std::vector<double> last_at(vehicles, -1.0);
   std::vector<int> last_kind(vehicles, -1);
   for (std::size_t n = 0; n < a->size(); ++n) {
-    EntryReader r(file, *a->get(n)->as_table(), "fleet_event[" + std::to_string(n) + "]");
+    TableReader r(file, *a->get(n)->as_table(), "fleet_event[" + std::to_string(n) + "]");
     FleetEvent e;
     const std::string kind = r.string("kind");
     if (kind == "lost") {
@@ -210,7 +129,7 @@ std::vector<FleetEvent> read_fleet_events(const std::string& file, const toml::n
         r.fail("pose", "pitch " + fmt(e.pose[3]) + " outside the pitch box " + fmt(theta_max));
       }
     }
-    r.finish(kind);
+    r.finish("kind \"" + kind + "\"");
     last_at[i] = e.at;
     last_kind[i] = k;
     out.push_back(e);

@@ -1,123 +1,28 @@
 #include "sim_host/scenario/mission.hpp"
 
 #include <cmath>
-#include <set>
-#include <sstream>
 
 #include "sim_host/scenario/scenario.hpp"
+#include "sim_host/scenario/table_reader.hpp"
 
 namespace auv::sim {
 namespace {
 
-// The few reads the mission tables need, each naming its full field in errors; finish()
-// refuses keys nobody read.
-class MissionReader {
- public:
-  MissionReader(const std::string& file, const toml::table& t, std::string prefix)
-      : file_(file), t_(t), prefix_(std::move(prefix)) {}
-  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
-    throw ScenarioError(file_ + ": field '" + path(key) + "': " + what);
-  }
-  std::string path(const std::string& key) const {
-    if (key.empty()) return prefix_;
-    return prefix_.empty() ? key : prefix_ + "." + key;
-  }
-  bool has(const std::string& key) const { return t_.contains(key); }
-  const toml::node& node(const std::string& key) {
-    used_.insert(key);
-    const toml::node* n = t_.get(key);
-    if (n == nullptr) fail(key, "missing (required)");
-    return *n;
-  }
-  double number(const std::string& key) {
-    const double v = as_number(node(key), key, "");
-    return v;
-  }
-  double number_or(const std::string& key, double d) { return has(key) ? number(key) : d; }
-  double positive(const std::string& key) {
-    const double v = number(key);
-    if (!(v > 0)) fail(key, "expected a positive number, got " + fmt(v));
-    return v;
-  }
-  std::string string(const std::string& key) {
-    const toml::node& n = node(key);
-    auto v = n.value_exact<std::string>();
-    if (!v) fail(key, "expected a string");
-    return *v;
-  }
-  // An array of arrays of `width` numbers.
-  std::vector<std::vector<double>> rows(const std::string& key, std::size_t width) {
-    const toml::array* a = node(key).as_array();
-    if (a == nullptr) fail(key, "expected an array of [" + std::to_string(width) + " numbers]");
-    std::vector<std::vector<double>> out;
-    for (std::size_t i = 0; i < a->size(); ++i) {
-      const toml::array* row = a->get(i)->as_array();
-      const std::string where = "element " + std::to_string(i) + ": ";
-      if (row == nullptr || row->size() != width) {
-        fail(key, where + "expected an array of " + std::to_string(width) + " numbers");
-      }
-      std::vector<double> r;
-      for (std::size_t j = 0; j < width; ++j) r.push_back(as_number(*row->get(j), key, where));
-      out.push_back(r);
-    }
-    return out;
-  }
-  std::vector<double> numbers(const std::string& key, std::size_t count) {
-    const toml::array* a = node(key).as_array();
-    if (a == nullptr || a->size() != count) {
-      fail(key, "expected an array of " + std::to_string(count) + " numbers");
-    }
-    std::vector<double> out;
-    for (std::size_t j = 0; j < count; ++j) out.push_back(as_number(*a->get(j), key, ""));
-    return out;
-  }
-  MissionReader sub(const std::string& key) {
-    const toml::table* t = node(key).as_table();
-    if (t == nullptr) fail(key, "expected a table");
-    return MissionReader(file_, *t, path(key));
-  }
-  void finish() const {
-    for (auto&& [k, v] : t_) {
-      const std::string key(k.str());
-      if (used_.count(key) == 0) fail(key, "unknown field (misspelt, or not valid here)");
-    }
-  }
-  static std::string fmt(double v) {
-    std::ostringstream o;
-    o << v;
-    return o.str();
-  }
-
- private:
-  double as_number(const toml::node& n, const std::string& key, const std::string& where) const {
-    if (auto v = n.value_exact<double>()) {
-      if (!std::isfinite(*v)) fail(key, where + "expected a finite number");
-      return *v;
-    }
-    if (auto v = n.value_exact<int64_t>()) return static_cast<double>(*v);
-    fail(key, where + "expected a number");
-  }
-  std::string file_;
-  const toml::table& t_;
-  std::string prefix_;
-  std::set<std::string> used_;
-};
-
 constexpr double kDeg = M_PI / 180.0;
 
-void read_time_law(MissionReader t, const PathLimits& lim, TimeLaw* law) {
+void read_time_law(TableReader t, const PathLimits& lim, TimeLaw* law) {
   law->cruise_speed = static_cast<real_t>(t.positive("cruise_speed"));
   if (static_cast<double>(law->cruise_speed) > static_cast<double>(lim.speed_max)) {
-    t.fail("cruise_speed", "expected at most " + MissionReader::fmt(lim.speed_max) +
+    t.fail("cruise_speed", "expected at most " + TableReader::fmt(lim.speed_max) +
                                " m/s (the share of limits.velocity[0] a path may use), got " +
-                               MissionReader::fmt(law->cruise_speed));
+                               TableReader::fmt(law->cruise_speed));
   }
   law->start_speed = static_cast<real_t>(t.number_or("start_speed", law->cruise_speed));
   law->ramp_time = static_cast<real_t>(t.number_or("ramp_time", 0.0));
   t.finish();
 }
 
-void read_depth(MissionReader& t, DepthProfile* d) {
+void read_depth(TableReader& t, DepthProfile* d) {
   const toml::node& n = t.node("depth");
   if (n.is_array()) {
     const auto knots = t.rows("depth", 2);
@@ -156,7 +61,7 @@ std::string field_of(PathStatus s) {
   }
 }
 
-void read_path(MissionReader t, const PathLimits& lim, MissionSpec* m) {
+void read_path(TableReader t, const PathLimits& lim, MissionSpec* m) {
   m->has_path = true;
   m->path_type = t.string("type");
   RouteSpec& r = m->route;
@@ -186,7 +91,7 @@ void read_path(MissionReader t, const PathLimits& lim, MissionSpec* m) {
     const double lines = t.number("lines");
     if (!(lines >= 1 && lines <= kMaxWaypoints / 2 && lines == std::floor(lines))) {
       t.fail("lines", "expected a whole number in [1, " + std::to_string(kMaxWaypoints / 2) +
-                          "], got " + MissionReader::fmt(lines));
+                          "], got " + TableReader::fmt(lines));
     }
     l.line_count = static_cast<std::uint8_t>(lines);
     const std::string turn = t.has("first_turn") ? t.string("first_turn") : "left";
@@ -210,7 +115,7 @@ void read_path(MissionReader t, const PathLimits& lim, MissionSpec* m) {
 }
 
 // The offsets of a named shape, centred on the leader, rotated by `rotation` (deg).
-std::vector<Vec5d> shape_offsets(MissionReader& t, std::size_t n) {
+std::vector<Vec5d> shape_offsets(TableReader& t, std::size_t n) {
   const std::string shape = t.string("shape");
   const double s = t.positive("spacing"), rot = t.number_or("rotation", 0.0) * kDeg;
   std::vector<Vec5d> out(n, Vec5d::Zero());
@@ -243,19 +148,18 @@ Vec5 to_real5(const Vec5d& v) {
 void read_changes(const std::string& file, const toml::table& root, const OffsetBounds& box,
                   const std::vector<Vec5d>& offsets0,
                   const std::vector<std::vector<double>>& adjacency, MissionSpec* m) {
-  MissionReader top(file, root, "");
+  TableReader top(file, root, "");
   OffsetBounds b = box;
   if (root.contains("formation_transition")) {
-    MissionReader t = top.sub("formation_transition");
+    TableReader t = top.sub("formation_transition");
     b.speed_max = static_cast<real_t>(t.number_or("offset_speed_max", box.speed_max));
     b.accel_max = static_cast<real_t>(t.number_or("offset_accel_max", box.accel_max));
     if (!(b.speed_max > R(0)) || b.speed_max > box.speed_max) {
-      t.fail("offset_speed_max", "expected in (0, " + MissionReader::fmt(box.speed_max) +
+      t.fail("offset_speed_max", "expected in (0, " + TableReader::fmt(box.speed_max) +
                                      "] m/s (the speed box less the path's share)");
     }
     if (!(b.accel_max > R(0)) || b.accel_max > box.accel_max) {
-      t.fail("offset_accel_max",
-             "expected in (0, " + MissionReader::fmt(box.accel_max) + "] m/s^2");
+      t.fail("offset_accel_max", "expected in (0, " + TableReader::fmt(box.accel_max) + "] m/s^2");
     }
     t.finish();
   }
@@ -275,11 +179,11 @@ void read_changes(const std::string& file, const toml::table& root, const Offset
   std::vector<Vec5d> before = offsets0;
   double free_from = 0.0;
   for (std::size_t c = 0; c < a->size(); ++c) {
-    MissionReader t(file, *a->get(c)->as_table(), "formation_change[" + std::to_string(c) + "]");
+    TableReader t(file, *a->get(c)->as_table(), "formation_change[" + std::to_string(c) + "]");
     FormationChangeSpec ch;
     ch.time = t.number("time");
     if (ch.time < free_from) {
-      t.fail("time", "expected >= " + MissionReader::fmt(free_from) +
+      t.fail("time", "expected >= " + TableReader::fmt(free_from) +
                          " s (after the previous change has ended)");
     }
     if (t.has("offsets")) {
@@ -320,7 +224,7 @@ void read_mission(const std::string& file, const toml::table& root, const PathLi
                   const OffsetBounds& bounds, const std::vector<Vec5d>& offsets0,
                   const std::vector<std::vector<double>>& adjacency, MissionSpec* m) {
   if (root.contains("path")) {
-    MissionReader top(file, root, "");
+    TableReader top(file, root, "");
     read_path(top.sub("path"), lim, m);
   }
   read_changes(file, root, bounds, offsets0, adjacency, m);

@@ -12,180 +12,12 @@
 #include "firmware/core/config.hpp"
 #include "firmware/observer/observer_kind.hpp"
 #include "sim_host/scenario/faults_table.hpp"
+#include "sim_host/scenario/table_reader.hpp"
 
 namespace auv::sim {
 namespace {
 
-std::string type_name(const toml::node& n) {
-  switch (n.type()) {
-    case toml::node_type::table:
-      return "a table";
-    case toml::node_type::array:
-      return "an array";
-    case toml::node_type::string:
-      return "a string";
-    case toml::node_type::integer:
-      return "an integer";
-    case toml::node_type::floating_point:
-      return "a floating-point number";
-    case toml::node_type::boolean:
-      return "a boolean";
-    default:
-      return "a date/time";
-  }
-}
-
-// Strict reader over one TOML table: every read names its full field path in errors, and
-// finish() rejects keys nobody read (a misspelt field is an error, not silently ignored).
-class Reader {
- public:
-  Reader(const std::string& file, const toml::table& t, std::string prefix)
-      : file_(file), table_(t), prefix_(std::move(prefix)) {}
-
-  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
-    throw ScenarioError(file_ + ": field '" + path(key) + "': " + what);
-  }
-  std::string path(const std::string& key) const {
-    return prefix_.empty() ? key : prefix_ + "." + key;
-  }
-  bool has(const std::string& key) const { return table_.contains(key); }
-
-  const toml::node& node(const std::string& key) {
-    used_.insert(key);
-    const toml::node* n = table_.get(key);
-    if (n == nullptr) fail(key, "missing (required)");
-    return *n;
-  }
-
-  double number(const std::string& key) {
-    const toml::node& n = node(key);
-    if (auto v = n.value_exact<double>()) return check_finite(key, *v);
-    if (auto v = n.value_exact<int64_t>()) return static_cast<double>(*v);
-    fail(key, "expected a number, got " + type_name(n));
-  }
-  double number_or(const std::string& key, double dflt) { return has(key) ? number(key) : dflt; }
-  double positive(const std::string& key) {
-    const double v = number(key);
-    if (!(v > 0)) fail(key, "expected a positive number, got " + fmt(v));
-    return v;
-  }
-  double in_range(const std::string& key, double lo, double hi, bool open = false) {
-    const double v = number(key);
-    const bool ok = open ? (v > lo && v < hi) : (v >= lo && v <= hi);
-    if (!ok) {
-      fail(key, std::string("expected a number in ") + (open ? "(" : "[") + fmt(lo) + ", " +
-                    fmt(hi) + (open ? ")" : "]") + ", got " + fmt(v));
-    }
-    return v;
-  }
-  int64_t integer(const std::string& key, int64_t lo, int64_t hi) {
-    const toml::node& n = node(key);
-    auto v = n.value_exact<int64_t>();
-    if (!v) fail(key, "expected an integer, got " + type_name(n));
-    if (*v < lo || *v > hi) {
-      fail(key, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
-                    "], got " + std::to_string(*v));
-    }
-    return *v;
-  }
-  std::string string(const std::string& key) {
-    const toml::node& n = node(key);
-    auto v = n.value_exact<std::string>();
-    if (!v) fail(key, "expected a string, got " + type_name(n));
-    return *v;
-  }
-  bool boolean(const std::string& key) {
-    const toml::node& n = node(key);
-    auto v = n.value_exact<bool>();
-    if (!v) fail(key, "expected true or false, got " + type_name(n));
-    return *v;
-  }
-  std::vector<double> numbers(const std::string& key, std::size_t count) {
-    const toml::node& n = node(key);
-    const toml::array* a = n.as_array();
-    if (a == nullptr)
-      fail(key, "expected an array of " + std::to_string(count) + " numbers, got " + type_name(n));
-    if (a->size() != count) {
-      fail(key, "expected an array of " + std::to_string(count) + " numbers, got " +
-                    std::to_string(a->size()) + " elements");
-    }
-    std::vector<double> out;
-    for (std::size_t i = 0; i < a->size(); ++i) {
-      const toml::node& e = *a->get(i);
-      if (auto v = e.value_exact<double>()) {
-        out.push_back(check_finite(key, *v));
-      } else if (auto iv = e.value_exact<int64_t>()) {
-        out.push_back(static_cast<double>(*iv));
-      } else {
-        fail(key, "element " + std::to_string(i) + ": expected a number, got " + type_name(e));
-      }
-    }
-    return out;
-  }
-  Vec5d vec5(const std::string& key) {
-    const std::vector<double> v = numbers(key, 5);
-    Vec5d out;
-    for (int k = 0; k < 5; ++k) out[k] = v[static_cast<std::size_t>(k)];
-    return out;
-  }
-  // A 5-vector with every element > 0 (gains, limits, masses).
-  Vec5d positive_vec5(const std::string& key) {
-    const Vec5d v = vec5(key);
-    for (int k = 0; k < 5; ++k) {
-      if (!(v[k] > 0))
-        fail(key, "element " + std::to_string(k) + ": expected > 0, got " + fmt(v[k]));
-    }
-    return v;
-  }
-  Vec5d nonneg_vec5(const std::string& key) {
-    const Vec5d v = vec5(key);
-    for (int k = 0; k < 5; ++k) {
-      if (!(v[k] >= 0))
-        fail(key, "element " + std::to_string(k) + ": expected >= 0, got " + fmt(v[k]));
-    }
-    return v;
-  }
-  // A scale given either as one number for all five coefficients or as a 5-array.
-  Vec5d scale5(const std::string& key, double dflt) {
-    if (!has(key)) return Vec5d::Constant(dflt);
-    const toml::node& n = *table_.get(key);
-    if (n.is_array()) return positive_vec5(key);
-    return Vec5d::Constant(positive(key));
-  }
-  const toml::table& table(const std::string& key) {
-    const toml::node& n = node(key);
-    const toml::table* t = n.as_table();
-    if (t == nullptr) fail(key, "expected a table, got " + type_name(n));
-    return *t;
-  }
-  Reader sub(const std::string& key) { return Reader(file_, table(key), path(key)); }
-
-  void finish() const {
-    for (auto&& [k, v] : table_) {
-      const std::string key(k.str());
-      if (used_.count(key) == 0) fail(key, "unknown field (misspelt, or not valid here)");
-    }
-  }
-
-  static std::string fmt(double v) {
-    std::ostringstream o;
-    o << v;
-    return o.str();
-  }
-
- private:
-  double check_finite(const std::string& key, double v) const {
-    if (!std::isfinite(v)) fail(key, "expected a finite number");
-    return v;
-  }
-
-  std::string file_;
-  const toml::table& table_;
-  std::string prefix_;
-  std::set<std::string> used_;
-};
-
-void read_vehicle_model(Reader r, Scenario* s) {
+void read_vehicle_model(TableReader r, Scenario* s) {
   const std::string set = r.string("set");
   if (set != "A")
     r.fail("set", "expected \"A\" (the only built-in parameter set), got \"" + set + "\"");
@@ -205,7 +37,7 @@ void read_vehicle_model(Reader r, Scenario* s) {
 }
 
 // Optional [current]: every key optional, defaults = no current.
-void read_current(Reader r, CurrentSpec* c) {
+void read_current(TableReader r, CurrentSpec* c) {
   auto vec3 = [&](const std::string& key) {
     const std::vector<double> v = r.numbers(key, 3);
     return Eigen::Vector3d(v[0], v[1], v[2]);
@@ -222,7 +54,7 @@ Vec5 to_real(const Vec5d& v) {
 }
 
 // Optional [astasmc]: every key optional, defaults = the firmware's tuned gains.
-void read_astasmc(Reader r, AstasmcGains* a) {
+void read_astasmc(TableReader r, AstasmcGains* a) {
   auto vec = [&](const std::string& key, Vec5* out) {
     if (r.has(key)) *out = to_real(r.positive_vec5(key));
   };
@@ -248,7 +80,7 @@ void read_astasmc(Reader r, AstasmcGains* a) {
   r.finish();
 }
 
-ObserverKind read_observer_kind(Reader& r, const std::string& key) {
+ObserverKind read_observer_kind(TableReader& r, const std::string& key) {
   const std::string name = r.string(key);
   ObserverKind kind;
   if (!parse_observer_kind(name.c_str(), &kind)) {
@@ -259,7 +91,7 @@ ObserverKind read_observer_kind(Reader& r, const std::string& key) {
 }
 
 // Optional [conventional_dlmpc]: every key optional, defaults = the firmware's gains.
-void read_conventional(Reader r, ConventionalDlmpcSettings* c) {
+void read_conventional(TableReader r, ConventionalDlmpcSettings* c) {
   if (r.has("lambda")) c->lambda = to_real(r.positive_vec5("lambda"));
   if (r.has("kp")) c->kp = to_real(r.positive_vec5("kp"));
   if (r.has("kd")) c->kd = to_real(r.positive_vec5("kd"));
@@ -280,13 +112,13 @@ void validate_scenario(const Scenario& s) {
   };
   if (!multiple(s.nav_period, s.plant_step)) {
     fail("timing.nav_period", "expected a whole multiple of timing.plant_step (" +
-                                  Reader::fmt(s.plant_step) + " s), got " +
-                                  Reader::fmt(s.nav_period));
+                                  TableReader::fmt(s.plant_step) + " s), got " +
+                                  TableReader::fmt(s.nav_period));
   }
   if (!multiple(s.control_period, s.nav_period)) {
     fail("timing.control_period", "expected a whole multiple of timing.nav_period (" +
-                                      Reader::fmt(s.nav_period) + " s), got " +
-                                      Reader::fmt(s.control_period));
+                                      TableReader::fmt(s.nav_period) + " s), got " +
+                                      TableReader::fmt(s.control_period));
   }
   if (s.vehicles.empty() || s.vehicles.size() > kMaxVehicles) {
     fail("vehicles", "expected between 1 and " + std::to_string(kMaxVehicles) +
@@ -307,7 +139,7 @@ void validate_scenario(const Scenario& s) {
     for (std::size_t j = 0; j < n; ++j) {
       const double a = s.adjacency[i][j];
       if (!std::isfinite(a) || !(a >= 0)) {
-        fail(row, "expected finite weights >= 0, got " + Reader::fmt(a));
+        fail(row, "expected finite weights >= 0, got " + TableReader::fmt(a));
       }
       if (i == j && a != 0) fail(row, "a vehicle cannot be its own neighbour (diagonal must be 0)");
       if (a > 0) ++degree;
@@ -320,7 +152,7 @@ void validate_scenario(const Scenario& s) {
   for (std::size_t i = 0; i < n; ++i) {
     if (std::fabs(s.vehicles[i].eta0[3]) >= s.theta_max) {
       fail("vehicles[" + std::to_string(i) + "].eta0",
-           "initial pitch must be inside limits.theta_max (" + Reader::fmt(s.theta_max) + ")");
+           "initial pitch must be inside limits.theta_max (" + TableReader::fmt(s.theta_max) + ")");
     }
   }
   Scheme scheme;
@@ -343,9 +175,9 @@ Scenario load_scenario(const std::string& path) {
 
   Scenario s;
   s.file = path;
-  Reader r(path, root, "");
+  TableReader r(path, root, "");
   {
-    Reader t = r.sub("scenario");
+    TableReader t = r.sub("scenario");
     s.name = t.string("name");
     s.scheme = t.string("scheme");
     s.duration = t.positive("duration");
@@ -353,7 +185,7 @@ Scenario load_scenario(const std::string& path) {
     t.finish();
   }
   {
-    Reader t = r.sub("timing");
+    TableReader t = r.sub("timing");
     s.control_period = t.positive("control_period");
     s.nav_period = t.positive("nav_period");
     s.plant_step = t.in_range("plant_step", 0.0, 0.01);  // >= 100 Hz
@@ -370,7 +202,7 @@ Scenario load_scenario(const std::string& path) {
     t.finish();
   }
   if (!r.has("path") || r.has("reference")) {  // [path] replaces the helix
-    Reader t = r.sub("reference");
+    TableReader t = r.sub("reference");
     s.helix_radius = t.positive("radius");
     s.helix_rate = 2.0 * M_PI / t.positive("period");
     s.helix_climb = t.number("climb_rate");
@@ -382,7 +214,7 @@ Scenario load_scenario(const std::string& path) {
   }
   read_vehicle_model(r.sub("vehicle"), &s);
   {
-    Reader t = r.sub("plant");
+    TableReader t = r.sub("plant");
     s.mass_scale = t.scale5("mass_scale", 0.85);
     s.linear_scale = t.scale5("linear_damping_scale", 0.85);
     s.quadratic_scale = t.scale5("quadratic_damping_scale", 0.85);
@@ -392,7 +224,7 @@ Scenario load_scenario(const std::string& path) {
     t.finish();
   }
   {
-    Reader t = r.sub("disturbance");
+    TableReader t = r.sub("disturbance");
     s.disturbance.bias = t.nonneg_vec5("bias");
     s.disturbance.amplitude = t.nonneg_vec5("amplitude");
     s.disturbance.angular_rate = t.nonneg_vec5("angular_rate");
@@ -400,13 +232,13 @@ Scenario load_scenario(const std::string& path) {
   }
   if (r.has("current")) read_current(r.sub("current"), &s.current);
   {
-    Reader t = r.sub("navigation");
+    TableReader t = r.sub("navigation");
     s.eta_noise = t.nonneg_vec5("eta_noise");
     s.nu_noise = t.nonneg_vec5("nu_noise");
     t.finish();
   }
   {
-    Reader t = r.sub("limits");
+    TableReader t = r.sub("limits");
     s.nu_max = t.positive_vec5("velocity");
     s.tau_max = t.positive_vec5("force");
     s.z_min = t.number("z_min");
@@ -417,7 +249,7 @@ Scenario load_scenario(const std::string& path) {
   }
   ControllerConfig& c = s.controller;
   {
-    Reader t = r.sub("gains");
+    TableReader t = r.sub("gains");
     c.weights.q1 = to_real(t.positive_vec5("Q1"));
     c.weights.qij = to_real(t.positive_vec5("Qij"));
     c.weights.q2 = to_real(t.positive_vec5("Q2"));
@@ -430,15 +262,15 @@ Scenario load_scenario(const std::string& path) {
     t.finish();
   }
   {
-    Reader t = r.sub("observer");
+    TableReader t = r.sub("observer");
     const double alpha1 = t.in_range("alpha1", 2.0 / 3.0, 1.0, true);
     const double beta1 = t.positive("beta1");
     const double beta2 = t.positive("beta2");
     const double beta3 = t.positive("beta3");
     if (!(beta3 < 2.0 * alpha1 * beta1 * beta2)) {
       t.fail("beta3", "expected beta3 < 2 alpha1 beta1 beta2 = " +
-                          Reader::fmt(2.0 * alpha1 * beta1 * beta2) + " (Appendix A), got " +
-                          Reader::fmt(beta3));
+                          TableReader::fmt(2.0 * alpha1 * beta1 * beta2) + " (Appendix A), got " +
+                          TableReader::fmt(beta3));
     }
     c.observer.alpha1 = static_cast<real_t>(alpha1);
     c.observer.beta1 = static_cast<real_t>(beta1);
@@ -454,7 +286,7 @@ Scenario load_scenario(const std::string& path) {
   if (r.has("conventional_dlmpc")) read_conventional(r.sub("conventional_dlmpc"), &c.conventional);
   s.hierarchical_weights = hierarchical_dlmpc_weights();  // the firmware's defaults for (a)
   if (r.has("hierarchical_dlmpc")) {
-    Reader t = r.sub("hierarchical_dlmpc");
+    TableReader t = r.sub("hierarchical_dlmpc");
     MpcWeights& w = s.hierarchical_weights;
     if (t.has("Q1")) w.q1 = to_real(t.positive_vec5("Q1"));
     if (t.has("Qij")) w.qij = to_real(t.positive_vec5("Qij"));
@@ -482,10 +314,11 @@ Scenario load_scenario(const std::string& path) {
     t.finish();
   }
   {
-    Reader t = r.sub("formation");
+    TableReader t = r.sub("formation");
     const toml::node& n = t.node("adjacency");
     const toml::array* rows = n.as_array();
-    if (rows == nullptr) t.fail("adjacency", "expected an array of rows, got " + type_name(n));
+    if (rows == nullptr)
+      t.fail("adjacency", "expected an array of rows, got " + TableReader::type_name(n));
     for (std::size_t i = 0; i < rows->size(); ++i) {
       const toml::array* row = rows->get(i)->as_array();
       if (row == nullptr) t.fail("adjacency", "row " + std::to_string(i) + ": expected an array");
@@ -498,7 +331,7 @@ Scenario load_scenario(const std::string& path) {
           w.push_back(static_cast<double>(*iv));
         } else {
           t.fail("adjacency", "row " + std::to_string(i) + ", element " + std::to_string(j) +
-                                  ": expected a number, got " + type_name(e));
+                                  ": expected a number, got " + TableReader::type_name(e));
         }
       }
       s.adjacency.push_back(w);
@@ -506,7 +339,7 @@ Scenario load_scenario(const std::string& path) {
     t.finish();
   }
   if (r.has("mpc")) {
-    Reader t = r.sub("mpc");
+    TableReader t = r.sub("mpc");
     // Both DLMPC layers take the same solver settings.
     for (SolverSettings* m : {&c.mpc.position, &c.mpc.velocity}) {
       if (t.has("max_sqp_iterations")) {
@@ -532,10 +365,10 @@ Scenario load_scenario(const std::string& path) {
     const toml::node& n = r.node("vehicles");
     const toml::array* a = n.as_array();
     if (a == nullptr || !a->is_array_of_tables()) {
-      r.fail("vehicles", "expected [[vehicles]] tables, got " + type_name(n));
+      r.fail("vehicles", "expected [[vehicles]] tables, got " + TableReader::type_name(n));
     }
     for (std::size_t i = 0; i < a->size(); ++i) {
-      Reader v(path, *a->get(i)->as_table(), "vehicles[" + std::to_string(i) + "]");
+      TableReader v(path, *a->get(i)->as_table(), "vehicles[" + std::to_string(i) + "]");
       VehicleSpec spec;
       spec.eta0 = v.vec5("eta0");
       spec.nu0 = v.has("nu0") ? v.vec5("nu0") : Vec5d::Zero();

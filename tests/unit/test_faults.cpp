@@ -101,7 +101,7 @@ TEST_CASE("[[faults]]: a bad entry names the file, the field and what was expect
       {"kind = \"broadcast_loss\"\nvehicle = 1\nstart = 0\nend = 1\nprobability = 1.5\n",
        "field 'faults[0].probability': expected a number in [0, 1], got 1.5"},
       {"kind = \"nav_bias\"\nvehicle = 1\nstart = 0\nend = 1\nmagnitude = [1, 2, nan, 0, 0]\n",
-       "field 'faults[0].magnitude': element 2: expected finite"},
+       "field 'faults[0].magnitude': element 2: expected a finite number"},
       {"kind = \"thruster_stuck\"\nvehicle = 1\nstart = 0\nend = 1\naxis = 5\nvalue = 0\n",
        "field 'faults[0].axis': expected an integer in [0, 4], got 5"},
       {"kind = \"nav_delay\"\nvehicle = 1\nstart = 0\nend = inf\nsteps = 2\n",
