@@ -18,6 +18,9 @@ bash scripts/bootstrap.sh || exit 1
 passed=0
 failed=0
 status=0
+# Each stage's wall time, printed as it ends, to keep the whole run within CI's budget.
+stage_start=$SECONDS
+took() { echo "   (${1}: $((SECONDS - stage_start)) s)"; stage_start=$SECONDS; }
 for preset in host host-float cortex-m7 cortex-m7-float linux-arm64 host-asan; do
   echo "== ${preset}: configure and build"
   if ! cmake --preset "$preset" > "build-${preset}.log" 2>&1 || \
@@ -29,6 +32,7 @@ for preset in host host-float cortex-m7 cortex-m7-float linux-arm64 host-asan; d
     continue
   fi
   rm -f "build-${preset}.log"
+  took "${preset} build"
   echo "== ${preset}: test"
   out=$(ctest --preset "$preset" -j2 2>&1)
   rc=$?
@@ -45,6 +49,7 @@ for preset in host host-float cortex-m7 cortex-m7-float linux-arm64 host-asan; d
   passed=$((passed + total - nfail))
   failed=$((failed + nfail))
   [ "$rc" -eq 0 ] || status=1
+  took "${preset} test"
 done
 if [ "${AUV_SKIP_VM:-0}" != "1" ]; then
   echo "== vcan0 in a VM: multi-process SIL over SocketCAN + can-utils checks"
@@ -58,6 +63,7 @@ if [ "${AUV_SKIP_VM:-0}" != "1" ]; then
     failed=$((failed + 1))
     status=1
   fi
+  took "vcan VM"
 fi
 if [ "${AUV_SKIP_VM:-0}" != "1" ]; then
   echo "== packages (amd64, arm64) and the emulated arm64 vehicle computer (real CAN driver)"
@@ -71,6 +77,7 @@ if [ "${AUV_SKIP_VM:-0}" != "1" ]; then
     failed=$((failed + 1))
     status=1
   fi
+  took "packages and arm64 VM"
 fi
 echo "== host-fuzz: libFuzzer targets, ${AUV_FUZZ_SECONDS:-20} s each"
 if cmake --preset host-fuzz > build-host-fuzz.log 2>&1 && \
@@ -87,5 +94,6 @@ else
   status=1
   failed=$((failed + 1))
 fi
-echo "${passed} passed, ${failed} failed"
+took "host-fuzz"
+echo "${passed} passed, ${failed} failed (${SECONDS} s)"
 exit $status
