@@ -11,6 +11,15 @@ target_compile_options(auv_no_heap PRIVATE -Wall -Wextra -Werror)
 target_link_options(auv_no_heap INTERFACE
   -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc -Wl,--wrap=free)
 
+# Catch2 and Eigen are most of a test file's compile time (≈ 7 s and 7 s of each file's
+# compile on the 2-core CI machine, 36 files per preset): compiled once into a precompiled
+# header every unit test reuses. Same flags as the tests; a test whose definitions made the
+# header invalid would still build (GCC then includes the headers as text).
+add_library(auv_test_pch OBJECT support/pch_anchor.cpp)
+target_link_libraries(auv_test_pch PRIVATE auv_eigen Catch2::Catch2)
+target_compile_options(auv_test_pch PRIVATE -Wall -Wextra -Werror)
+target_precompile_headers(auv_test_pch PRIVATE <catch2/catch.hpp> <Eigen/Core> <Eigen/LU>)
+
 # What each unit test links: the smallest library that holds the code it tests. A test not
 # listed links the whole host stack (auv_can_host).
 set(AUV_TEST_LIBS_test_angles auv_core)
@@ -47,6 +56,7 @@ foreach(src ${AUV_UNIT_TESTS})
   # The Linux vehicle loop's pieces and the configuration file reader.
   target_link_libraries(${name} PRIVATE auv_linux_rt)
   target_compile_options(${name} PRIVATE -Wall -Wextra -Werror)
+  target_precompile_headers(${name} REUSE_FROM auv_test_pch)
   target_compile_definitions(${name} PRIVATE AUV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   if(NOT DEFINED AUV_TEST_LIBS_${name} OR name IN_LIST AUV_TESTS_USING_SIL_EXE)
     target_compile_definitions(${name} PRIVATE AUV_SIL_EXE="$<TARGET_FILE:auv_sil>")

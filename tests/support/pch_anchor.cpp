@@ -1,0 +1,1 @@
+// Nothing: the object library exists to build the tests' precompiled header (tests/CMakeLists.txt).
