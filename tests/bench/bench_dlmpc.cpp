@@ -129,6 +129,7 @@ sim::Scenario paper_full_step_scenario(bool to_convergence) {
   sim::Scenario s = sim::load_scenario(test::scenario_path("paper_dlmpc.toml"));
   s.duration = 120.0;
   if (to_convergence) {
+    s.controller.mpc.step_qp_iterations = 0;  // no joint budget either
     for (SolverSettings* m : {&s.controller.mpc.position, &s.controller.mpc.velocity}) {
       m->max_sqp_iterations = 400;
       m->max_qp_iterations = 20000;

@@ -297,6 +297,19 @@ void fill_output(const ControllerConfig& c, const Model& model, const MpcInput& 
   out->tau_scale = vt.vf.scale;
 }
 
+// The velocity layer's settings with the step's joint factorisation budget applied: what the
+// position layer left of it, within [1, the layer's own cap].
+inline SolverSettings velocity_settings(const MpcSettings& m, std::uint16_t position_used) {
+  SolverSettings s = m.velocity;
+  if (m.step_qp_iterations == 0) return s;
+  const int left = static_cast<int>(m.step_qp_iterations) - static_cast<int>(position_used);
+  const int cap = left < 1 ? 1 : left;
+  if (cap < static_cast<int>(s.max_qp_iterations)) {
+    s.max_qp_iterations = static_cast<std::uint16_t>(cap);
+  }
+  return s;
+}
+
 }  // namespace
 
 template <int N>
@@ -330,8 +343,9 @@ Status HierarchicalDlmpc<N>::step(const ControllerConfig& c, const Model& model,
   const VelocityTerms vt = velocity_lyapunov<N>(c, model, in, plan, h, &vel_data_);
   if (vel_sol_.valid) VelocitySolver::shift(&vel_sol_);
   vel_warm_ = vel_sol_;
-  out->velocity =
-      VelocitySolver::solve(vel_problem_, vel_data_, c.mpc.velocity, &vel_ws_, &vel_sol_);
+  out->velocity = VelocitySolver::solve(vel_problem_, vel_data_,
+                                        velocity_settings(c.mpc, out->position.qp_iterations),
+                                        &vel_ws_, &vel_sol_);
   if (out->velocity.status == SolverStatus::kNumericalFailure) {
     vel_sol_.valid = false;
     have_vel_prediction_ = false;
