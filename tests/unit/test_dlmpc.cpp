@@ -445,6 +445,43 @@ TEST_CASE("closed loop: scheme (a) converges in the paper scenario within limits
   REQUIRE(fallback == 0);
 }
 
+TEST_CASE("joint factorisation budget: the velocity layer gets what the position layer left") {
+  // Start-up of the paper scenario (the steps that need the most factorisations), once with a
+  // joint budget below the two caps' sum and once without one.
+  sim::Scenario s = sim::load_scenario(test::scenario_path("paper_dlmpc.toml"));
+  s.duration = 3.0;
+  const int cap_p = s.controller.mpc.position.max_qp_iterations;
+  const int cap_v = s.controller.mpc.velocity.max_qp_iterations;
+  constexpr int kBudget = 20;
+  REQUIRE(kBudget < cap_p + cap_v);
+  s.controller.mpc.step_qp_iterations = kBudget;
+  int limited = 0;
+  for (const auto& row : sim::run_sil(s).steps) {
+    for (const auto& v : row) {
+      const int p = v.diag.mpc_position.qp_iterations;
+      const int u = v.diag.mpc_velocity.qp_iterations;
+      REQUIRE(p <= cap_p);
+      REQUIRE(u >= 1);
+      REQUIRE(u <= std::max(1, kBudget - p));
+      if (p + u == kBudget || (p >= kBudget - 1 && u == 1)) ++limited;
+    }
+  }
+  REQUIRE(limited > 0);  // the budget was the binding cap somewhere
+  // Off: the layers' own caps only, and some start-up step needs more than the budget.
+  s.controller.mpc.step_qp_iterations = 0;
+  int above = 0;
+  for (const auto& row : sim::run_sil(s).steps) {
+    for (const auto& v : row) {
+      const int p = v.diag.mpc_position.qp_iterations;
+      const int u = v.diag.mpc_velocity.qp_iterations;
+      REQUIRE(p <= cap_p);
+      REQUIRE(u <= cap_v);
+      if (p + u > kBudget) ++above;
+    }
+  }
+  REQUIRE(above > 0);
+}
+
 TEST_CASE("mpc scenario table: optional, strict, and reaches the controller configuration") {
   const std::string base = test::scenario_path("paper_dlmpc.toml");
   std::ifstream in(base);
