@@ -191,6 +191,8 @@ void VehicleApp::apply(const can::Decoded& m, time_us now) {
     }
     case can::DecodedType::kForce:
     case can::DecodedType::kStatus:
+    case can::DecodedType::kMissionUpload:
+    case can::DecodedType::kMissionAck:
       break;
   }
 }

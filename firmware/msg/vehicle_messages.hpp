@@ -3,6 +3,7 @@
 // CAN layout is in firmware/protocol/catalogue.hpp.
 #pragma once
 
+#include <array>
 #include <cstdint>
 
 #include "firmware/msg/messages.hpp"
@@ -88,6 +89,32 @@ enum class ParameterId : std::uint8_t {
 struct ParameterCommand {
   ParameterId id = ParameterId::kNavTimeout;
   double value = 0;
+};
+
+// One part of a mission image upload (the image itself: firmware/mission/mission_image.hpp).
+inline constexpr std::size_t kMissionUploadPartBytes = 44;
+inline constexpr std::uint8_t kMissionTargetAll = 255;
+struct MissionUploadPart {
+  std::uint16_t mission_id = 0;
+  std::uint8_t target = kMissionTargetAll;  // a vehicle index, or every vehicle
+  std::uint8_t part = 0;                    // 0 .. parts - 1
+  std::uint8_t parts = 1;
+  std::uint8_t length = 0;  // bytes of data used (kMissionUploadPartBytes but in the last part)
+  std::array<std::uint8_t, kMissionUploadPartBytes> data{};
+};
+
+enum class MissionState : std::uint8_t {
+  kRefused = 0,  // the upload was refused: the last good mission stays in force
+  kPending = 1,  // accepted, flown from its effective time on
+  kActive = 2,   // accepted and being flown
+};
+
+struct MissionAck {
+  std::uint16_t mission_id = 0;
+  std::uint8_t version = 0;
+  std::uint8_t reason = 0;  // MissionReason (0: accepted)
+  std::uint8_t detail = 0;  // PathStatus or ScheduleStatus of a kPath / kSchedule refusal
+  MissionState state = MissionState::kRefused;
 };
 
 }  // namespace auv

@@ -68,6 +68,16 @@ std::size_t Encoder::encode(const TrajectoryBroadcast& m, CanFrame* frames, std:
               pack(m, scratch_.data(), scratch_.size()), frames, max);
 }
 
+std::size_t Encoder::encode(const MissionUploadPart& m, CanFrame* frames, std::size_t max) {
+  return emit(MessageKind::kMissionUpload, 0, scratch_.data(),
+              pack(m, scratch_.data(), scratch_.size()), frames, max);
+}
+std::size_t Encoder::encode(std::uint8_t vehicle, const MissionAck& m, CanFrame* frames,
+                            std::size_t max) {
+  return emit(MessageKind::kMissionAck, vehicle, scratch_.data(),
+              pack(m, scratch_.data(), scratch_.size()), frames, max);
+}
+
 Decoder::Decoder() {
   for (std::uint16_t& m : listen_mask_) m = 0xFFFF;
 }
@@ -285,12 +295,21 @@ bool Decoder::accept(const CanFrame& f, std::uint64_t now_us, Decoded* out) {
       out->type = DecodedType::kTrajectory;
       ok = true;
       break;
+    case MessageKind::kMissionUpload:
+      ok = finish_unpack(unpack(p, n, &out->upload));
+      out->type = DecodedType::kMissionUpload;
+      break;
+    case MessageKind::kMissionAck:
+      ok = finish_unpack(unpack(p, n, &out->ack));
+      out->type = DecodedType::kMissionAck;
+      break;
     case MessageKind::kCount:
       break;
   }
-  // The commands carry no stamp: decodable is received.
+  // The commands and the mission messages carry no stamp: decodable is received.
   if (ok && (kind == MessageKind::kLeaderReference || kind == MessageKind::kModeCommand ||
-             kind == MessageKind::kParameterCommand)) {
+             kind == MessageKind::kParameterCommand || kind == MessageKind::kMissionUpload ||
+             kind == MessageKind::kMissionAck)) {
     reassembler_.commit();
   }
   if (ok) ++accepted_;

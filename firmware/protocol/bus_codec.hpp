@@ -50,6 +50,8 @@ class Encoder {
   std::size_t encode(std::uint8_t vehicle, const ControllerStatusMsg& m, CanFrame* frames,
                      std::size_t max);
   std::size_t encode(const TrajectoryBroadcast& m, CanFrame* frames, std::size_t max);
+  std::size_t encode(const MissionUploadPart& m, CanFrame* frames, std::size_t max);
+  std::size_t encode(std::uint8_t vehicle, const MissionAck& m, CanFrame* frames, std::size_t max);
 
  private:
   std::size_t emit(MessageKind k, std::uint8_t vehicle, const std::uint8_t* payload, std::size_t n,
@@ -69,6 +71,8 @@ enum class DecodedType : std::uint8_t {
   kForce,
   kStatus,
   kTrajectory,
+  kMissionUpload,
+  kMissionAck,
 };
 
 struct Decoded {
@@ -82,6 +86,8 @@ struct Decoded {
   ForceCommand force;
   ControllerStatusMsg status;
   TrajectoryBroadcast trajectory;
+  MissionUploadPart upload;
+  MissionAck ack;
 };
 
 class Decoder {

@@ -42,6 +42,8 @@ enum class MessageKind : std::uint8_t {
   kForceCommand,
   kControllerStatus,
   kTrajectory,
+  kMissionUpload,
+  kMissionAck,
   kCount
 };
 
@@ -169,6 +171,32 @@ inline constexpr SignalDef kTrajectorySampleSignals[] = {
     {"psi", 256, 64, SignalType::kFloat64, 1, 0, -kAngleMax, kAngleMax, "rad"},
 };
 
+// A mission image (firmware/mission/mission_image.hpp) cut into parts of kMissionPartBytes:
+// part k carries image bytes [k * kMissionPartBytes, k * kMissionPartBytes + length), raw,
+// after the header below (bytes 6 .. 6 + length; the rest of the 44 zero). Every part but the
+// last is full. target 255: every vehicle, else the index of the one vehicle it is for.
+inline constexpr std::size_t kMissionPartBytes = 44;  // = kMissionUploadPartBytes
+inline constexpr std::size_t kMissionPartHeaderBytes = 6;
+inline constexpr SignalDef kMissionUploadSignals[] = {
+    {"mission_id", 0, 16, SignalType::kUnsigned, 1, 0, 0, 65535, ""},
+    {"target", 16, 8, SignalType::kUnsigned, 1, 0, 0, 255, ""},
+    {"part", 24, 8, SignalType::kUnsigned, 1, 0, 0, 254, ""},
+    {"parts", 32, 8, SignalType::kUnsigned, 1, 0, 1, 255, ""},
+    {"length", 40, 8, SignalType::kUnsigned, 1, 0, 1, kMissionPartBytes, "B"},
+};
+
+// A vehicle's answer to a complete upload (or to one it gave up on): reason 0 = accepted, else
+// the MissionReason it was refused for (detail: the PathStatus or ScheduleStatus); state 0 the
+// upload was refused (the last good mission stays), 1 pending (flies from its effective time),
+// 2 active (being flown).
+inline constexpr SignalDef kMissionAckSignals[] = {
+    {"mission_id", 0, 16, SignalType::kUnsigned, 1, 0, 0, 65535, ""},
+    {"version", 16, 8, SignalType::kUnsigned, 1, 0, 0, 255, ""},
+    {"reason", 24, 8, SignalType::kUnsigned, 1, 0, 0, 255, ""},
+    {"detail", 32, 8, SignalType::kUnsigned, 1, 0, 0, 255, ""},
+    {"state", 40, 8, SignalType::kUnsigned, 1, 0, 0, 2, ""},
+};
+
 template <std::size_t N>
 constexpr std::uint8_t count_of(const SignalDef (&)[N]) {
   return static_cast<std::uint8_t>(N);
@@ -204,6 +232,15 @@ inline constexpr MessageDef kCatalogue[] = {
      count_of(kTrajectorySignals), 14, kTrajectorySampleSignals, count_of(kTrajectorySampleSignals),
      40, static_cast<std::uint8_t>(kMaxHorizon + 1), 1,
      "Predicted pose trajectory, multi-frame transfer: header + length x (x y z theta psi)"},
+    {MessageKind::kMissionUpload, "MissionUpload", 0x01C, false, kMissionUploadSignals,
+     count_of(kMissionUploadSignals), kMissionPartHeaderBytes + kMissionPartBytes, nullptr, 0, 0, 0,
+     0,
+     "Part `part` of `parts` of a mission image for vehicle `target` (255: all); bytes 6 .. 6 + "
+     "length are image bytes [44 part, 44 part + length)"},
+    {MessageKind::kMissionAck, "MissionAck", 0x150, true, kMissionAckSignals,
+     count_of(kMissionAckSignals), 6, nullptr, 0, 0, 0, 0,
+     "A vehicle's answer to a mission upload: reason 0 accepted, else the MissionReason; state 0 "
+     "refused, 1 pending, 2 active"},
 };
 static_assert(sizeof(kCatalogue) / sizeof(kCatalogue[0]) ==
                   static_cast<std::size_t>(MessageKind::kCount),
@@ -263,5 +300,22 @@ constexpr bool catalogue_consistent() {
   return true;
 }
 static_assert(catalogue_consistent(), "message catalogue layout is inconsistent");
+
+// No id belongs to two messages (a per-vehicle message owns its base and the 15 ids above it).
+constexpr bool ids_disjoint() {
+  constexpr std::size_t n = sizeof(kCatalogue) / sizeof(kCatalogue[0]);
+  for (std::size_t a = 0; a < n; ++a) {
+    for (std::size_t b = 0; b < a; ++b) {
+      const MessageDef& x = kCatalogue[a];
+      const MessageDef& y = kCatalogue[b];
+      const unsigned xm = x.per_vehicle ? 0x7F0u : 0x7FFu;
+      const unsigned ym = y.per_vehicle ? 0x7F0u : 0x7FFu;
+      const unsigned m = xm & ym;
+      if ((x.base_id & m) == (y.base_id & m)) return false;
+    }
+  }
+  return true;
+}
+static_assert(ids_disjoint(), "two catalogue messages share a CAN id");
 
 }  // namespace auv::can

@@ -322,4 +322,55 @@ UnpackResult unpack(const std::uint8_t* buf, std::size_t n, TrajectoryBroadcast*
   return UnpackResult::kOk;
 }
 
+static_assert(kMissionPartBytes == kMissionUploadPartBytes,
+              "the catalogue's mission part size is the message's");
+
+std::size_t pack(const MissionUploadPart& m, std::uint8_t* buf, std::size_t cap) {
+  const MessageDef& def = message_def(MessageKind::kMissionUpload);
+  const Field v[5] = {integer(m.mission_id), integer(m.target), integer(m.part), integer(m.parts),
+                      integer(m.length)};
+  // pack_fixed zeroes the whole fixed part, data bytes included, before the header goes in.
+  const std::size_t n = pack_fixed(def, v, buf, cap);
+  if (n == 0 || m.part >= m.parts) return 0;
+  std::memcpy(buf + kMissionPartHeaderBytes, m.data.data(), m.length);
+  return n;
+}
+
+UnpackResult unpack(const std::uint8_t* buf, std::size_t n, MissionUploadPart* out) {
+  const MessageDef& def = message_def(MessageKind::kMissionUpload);
+  Field v[5];
+  const UnpackResult res = unpack_fixed(def, buf, n, v, true);
+  if (res != UnpackResult::kOk) return res;
+  out->mission_id = static_cast<std::uint16_t>(v[0].integer);
+  out->target = static_cast<std::uint8_t>(v[1].integer);
+  out->part = static_cast<std::uint8_t>(v[2].integer);
+  out->parts = static_cast<std::uint8_t>(v[3].integer);
+  out->length = static_cast<std::uint8_t>(v[4].integer);
+  if (out->part >= out->parts) return UnpackResult::kOutOfRange;
+  const std::uint8_t* data = buf + kMissionPartHeaderBytes;
+  for (std::size_t k = out->length; k < kMissionPartBytes; ++k) {
+    if (data[k] != 0) return UnpackResult::kMalformed;
+  }
+  std::memcpy(out->data.data(), data, kMissionPartBytes);
+  return UnpackResult::kOk;
+}
+
+std::size_t pack(const MissionAck& m, std::uint8_t* buf, std::size_t cap) {
+  const Field v[5] = {integer(m.mission_id), integer(m.version), integer(m.reason),
+                      integer(m.detail), integer(static_cast<std::uint64_t>(m.state))};
+  return pack_fixed(message_def(MessageKind::kMissionAck), v, buf, cap);
+}
+
+UnpackResult unpack(const std::uint8_t* buf, std::size_t n, MissionAck* out) {
+  Field v[5];
+  const UnpackResult res = unpack_fixed(message_def(MessageKind::kMissionAck), buf, n, v, true);
+  if (res != UnpackResult::kOk) return res;
+  out->mission_id = static_cast<std::uint16_t>(v[0].integer);
+  out->version = static_cast<std::uint8_t>(v[1].integer);
+  out->reason = static_cast<std::uint8_t>(v[2].integer);
+  out->detail = static_cast<std::uint8_t>(v[3].integer);
+  out->state = static_cast<MissionState>(static_cast<std::uint8_t>(v[4].integer));
+  return res;
+}
+
 }  // namespace auv::can

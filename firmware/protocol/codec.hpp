@@ -39,6 +39,8 @@ std::size_t pack(const NavVelocity& m, std::uint8_t* buf, std::size_t cap);
 std::size_t pack(const ForceCommand& m, std::uint8_t* buf, std::size_t cap);
 std::size_t pack(const ControllerStatusMsg& m, std::uint8_t* buf, std::size_t cap);
 std::size_t pack(const TrajectoryBroadcast& m, std::uint8_t* buf, std::size_t cap);
+std::size_t pack(const MissionUploadPart& m, std::uint8_t* buf, std::size_t cap);
+std::size_t pack(const MissionAck& m, std::uint8_t* buf, std::size_t cap);
 
 // unpack: n is the number of payload bytes received (padding included). Reads only buf[0, n).
 // On any result but kOk the contents of *out are unspecified (callers drop the message).
@@ -51,5 +53,8 @@ UnpackResult unpack(const std::uint8_t* buf, std::size_t n, NavVelocity* out);
 UnpackResult unpack(const std::uint8_t* buf, std::size_t n, ForceCommand* out);
 UnpackResult unpack(const std::uint8_t* buf, std::size_t n, ControllerStatusMsg* out);
 UnpackResult unpack(const std::uint8_t* buf, std::size_t n, TrajectoryBroadcast* out);
+// A part's data bytes beyond `length` must be zero (kMalformed otherwise).
+UnpackResult unpack(const std::uint8_t* buf, std::size_t n, MissionUploadPart* out);
+UnpackResult unpack(const std::uint8_t* buf, std::size_t n, MissionAck* out);
 
 }  // namespace auv::can

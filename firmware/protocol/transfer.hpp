@@ -185,9 +185,9 @@ class BasicReassembler {
 // The general reassembler (the SIL's decoders, tools, monitors: any traffic): 40 large sessions.
 using GeneralReassembler = BasicReassembler<40, 0>;
 // The one a vehicle's decoder needs (VehicleApp::init listens to the TimeSync, the leader
-// reference, its own mode, parameter, pose and velocity ids, and its neighbours' trajectories):
-// a large session per neighbour and a small one per other id.
-inline constexpr std::size_t kVehicleFixedIds = 6;
+// reference, the mission uploads, its own mode, parameter, pose and velocity ids, and its
+// neighbours' trajectories): a large session per neighbour and a small one per other id.
+inline constexpr std::size_t kVehicleFixedIds = 7;
 using VehicleReassembler = BasicReassembler<kMaxNeighbours, kVehicleFixedIds>;
 
 // The decoder's reassembler: sized for one vehicle where the build says so

@@ -948,7 +948,7 @@ TEST_CASE("the vehicle-sized reassembler: a large session per neighbour, small o
   Encoder enc(FrameMode::kFd);
   std::vector<CanFrame> frames;
   CanFrame f[16];
-  // Every neighbour's trajectory (multi-frame) interleaved frame by frame with the six fixed
+  // Every neighbour's trajectory (multi-frame) interleaved frame by frame with the seven fixed
   // ids: all complete.
   std::vector<std::vector<CanFrame>> traj;
   for (std::uint8_t j = 0; j < VehicleReassembler::kLargeSessions; ++j) {
@@ -976,6 +976,11 @@ TEST_CASE("the vehicle-sized reassembler: a large session per neighbour, small o
   LeaderReference lr;
   lr.helix = HelixParams{R(30), R(0.0157), R(-0.06), R(0), R(0), R(-6)};
   REQUIRE(enc.encode(lr, f, 16) == 1);
+  fixed.push_back(f[0]);
+  MissionUploadPart up;
+  up.parts = 2;
+  up.length = 44;
+  REQUIRE(enc.encode(up, f, 16) == 1);
   fixed.push_back(f[0]);
   REQUIRE(fixed.size() == kVehicleFixedIds);
   std::size_t complete = 0;

@@ -20,6 +20,7 @@ const char* sender_of(MessageKind k) {
     case MessageKind::kForceCommand:
     case MessageKind::kControllerStatus:
     case MessageKind::kTrajectory:
+    case MessageKind::kMissionAck:
       return "AUV";
     default:
       return "SIM";

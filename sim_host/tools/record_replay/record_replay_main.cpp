@@ -46,6 +46,7 @@ bool vehicle_receives(const auv::can::CanFrame& f, std::uint8_t v,
   switch (kind) {
     case MessageKind::kTimeSync:
     case MessageKind::kLeaderReference:
+    case MessageKind::kMissionUpload:
       return true;
     case MessageKind::kModeCommand:
     case MessageKind::kParameterCommand:
