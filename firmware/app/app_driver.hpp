@@ -14,8 +14,9 @@ namespace auv {
 // the receive queue holds only frames the vehicle uses (on a shared bus the others' navigation,
 // commands and status are most of the traffic, and a queue that overflows loses frames of
 // multi-frame transfers). Four filters, each an id and a mask:
-//   TimeSync 0x010 and LeaderReference 0x018; the vehicle's ModeCommand and ParameterCommand;
-//   its NavPose and NavVelocity; every Trajectory (the decoder keeps the neighbours').
+//   TimeSync 0x010, LeaderReference 0x018 and MissionUpload 0x01C (and the unused 0x014); the
+//   vehicle's ModeCommand and ParameterCommand; its NavPose and NavVelocity; every Trajectory
+//   (the decoder keeps the neighbours').
 inline constexpr std::size_t kAcceptanceFilters = 4;
 inline void acceptance_filters(const VehicleApp& app, hal::CanFilter (&out)[kAcceptanceFilters]) {
   using can::MessageKind;
@@ -30,7 +31,10 @@ inline void acceptance_filters(const VehicleApp& app, hal::CanFilter (&out)[kAcc
   auto pair = [](std::uint16_t a, std::uint16_t b) {
     return hal::CanFilter{a, static_cast<std::uint32_t>(0x7FFu & ~static_cast<unsigned>(a ^ b))};
   };
-  out[0] = pair(sync, leader);
+  const std::uint16_t upload = can::can_id(MessageKind::kMissionUpload, 0);
+  out[0] =
+      hal::CanFilter{sync, static_cast<std::uint32_t>(
+                               0x7FFu & ~static_cast<unsigned>((sync ^ leader) | (sync ^ upload)))};
   out[1] = pair(mode, param);
   out[2] = pair(pose, vel);
   out[3] = hal::CanFilter{can::can_id(MessageKind::kTrajectory, 0),
@@ -42,6 +46,11 @@ constexpr bool one_bit_apart(can::MessageKind a, can::MessageKind b) {
   return x != 0 && (x & (x - 1)) == 0 && (!per_vehicle || (x & can::kVehicleIdMask) == 0) &&
          per_vehicle == can::message_def(b).per_vehicle;
 }
+// Filter 0 leaves out the two bits in which the upload differs from the time sync and the
+// leader reference: 0x010, 0x014, 0x018, 0x01C pass.
+static_assert((can::message_def(can::MessageKind::kTimeSync).base_id ^
+               can::message_def(can::MessageKind::kMissionUpload).base_id) == 0x00C,
+              "filter 0 passes the mission upload beside the time sync and leader reference");
 static_assert(one_bit_apart(can::MessageKind::kTimeSync, can::MessageKind::kLeaderReference) &&
                   one_bit_apart(can::MessageKind::kModeCommand,
                                 can::MessageKind::kParameterCommand) &&

@@ -45,13 +45,13 @@ class LockstepDriver {
   bool on_frame(const can::CanFrame& f, std::uint64_t send_deadline_us) {
     app_.on_frame(f, clock_.now_us());
     time_us t = 0;
-    if (!app_.take_step_request(&t)) return false;
+    if (!app_.take_step_request(&t)) {
+      if (app_.outbox_size() > 0) send_outbox(clock_.now_us(), send_deadline_us);  // answers
+      return false;
+    }
     clock_.advance_to(t);
     app_.step(t);
-    if (tap_ != nullptr) {
-      for (std::size_t k = 0; k < app_.outbox_size(); ++k) tap_(tap_ctx_, app_.outbox()[k], t);
-    }
-    flush_outbox(app_, bus_, send_deadline_us);
+    send_outbox(t, send_deadline_us);
     return true;
   }
 
@@ -59,6 +59,13 @@ class LockstepDriver {
   VehicleApp& app() { return app_; }
 
  private:
+  void send_outbox(time_us t, std::uint64_t send_deadline_us) {
+    if (tap_ != nullptr) {
+      for (std::size_t k = 0; k < app_.outbox_size(); ++k) tap_(tap_ctx_, app_.outbox()[k], t);
+    }
+    flush_outbox(app_, bus_, send_deadline_us);
+  }
+
   VehicleApp& app_;
   Bus& bus_;
   hal::LockstepClock clock_;

@@ -40,6 +40,7 @@ Status VehicleApp::init(const AppConfig& config) {
   const auto own = static_cast<std::uint16_t>(1u << config.controller.vehicle_index);
   decoder_.listen(can::MessageKind::kTimeSync, 1);
   decoder_.listen(can::MessageKind::kLeaderReference, 1);
+  decoder_.listen(can::MessageKind::kMissionUpload, 1);
   decoder_.listen(can::MessageKind::kModeCommand, own);
   decoder_.listen(can::MessageKind::kParameterCommand, own);
   decoder_.listen(can::MessageKind::kNavPose, own);
@@ -83,7 +84,9 @@ Status VehicleApp::init(const AppConfig& config) {
   last_status_ = Status::kNotReady;
   counters_ = AppCounters{};
   decode_perf_ = control_perf_ = publish_perf_ = PerfCounter{};
+  mission_rx_.reset();
   outbox_count_ = 0;
+  held_frames_ = 0;
   ready_ = true;
   return Status::kOk;
 }
@@ -192,6 +195,8 @@ void VehicleApp::apply(const can::Decoded& m, time_us now) {
     case can::DecodedType::kForce:
     case can::DecodedType::kStatus:
     case can::DecodedType::kMissionUpload:
+      apply_mission_part(m.upload);
+      break;
     case can::DecodedType::kMissionAck:
       break;
   }
@@ -223,6 +228,40 @@ void VehicleApp::apply_leader_reference(const HelixParams& helix) {
     (void)primary_.configure(config_.controller);  // keep the old reference
   }
   have_nav_ = false;  // configure() forgot the navigation sample
+}
+
+void VehicleApp::apply_mission_part(const MissionUploadPart& p) {
+  MissionAck acks[2];
+  const std::size_t n =
+      mission_rx_.on_part(p, config_.controller.vehicle_index, config_.controller, acks);
+  for (std::size_t k = 0; k < n; ++k) send_ack(acks[k]);
+  counters_.mission = mission_rx_.counters();
+}
+
+// Queued at once (outside a step): the driver sends it after this frame, or with the next step.
+void VehicleApp::send_ack(const MissionAck& a) {
+  held_frames_ = outbox_count_;  // (anything still unsent stays in front of it)
+  const std::size_t n =
+      encoder_.encode(config_.controller.vehicle_index, a, outbox_.data() + outbox_count_,
+                      kOutboxFrames - outbox_count_);
+  push_frames(n);
+  held_frames_ = outbox_count_;
+}
+
+// An accepted mission whose time has come replaces the path and formation changes at this step
+// boundary (before the step samples the reference); the configuration follows, so a later
+// reconfiguration (a scheme or leader-reference command) keeps it.
+void VehicleApp::swap_in_due_mission(time_us t) {
+  if (!mission_rx_.take_due(t)) return;
+  if (primary_.replace_mission(mission_rx_.pending_path(), mission_rx_.pending_schedule()) !=
+      Status::kOk) {
+    return;  // (check_mission validated both against this configuration: cannot happen)
+  }
+  config_.controller.reference = mission_rx_.pending_path();
+  config_.controller.offset_changes = mission_rx_.pending_schedule();
+  push_frames(encoder_.encode(config_.controller.vehicle_index, mission_rx_.active_ack(),
+                              outbox_.data() + outbox_count_, kOutboxFrames - outbox_count_));
+  counters_.mission = mission_rx_.counters();
 }
 
 void VehicleApp::apply_neighbour_plans(time_us t) {
@@ -311,12 +350,14 @@ void VehicleApp::push_frames(std::size_t n) {
 
 void VehicleApp::step(time_us t) {
   if (!ready_) return;
-  outbox_count_ = 0;
+  outbox_count_ = held_frames_;  // mission answers not yet sent go out with this step
+  held_frames_ = 0;
   const std::uint64_t t0 = perf_now();
   if (!started_) {
     started_ = true;
     start_time_ = t;
   }
+  swap_in_due_mission(t);
   apply_neighbour_plans(t);
   update_neighbour_links(t);
 

@@ -37,6 +37,12 @@
 // configured time master, a leader reference is validated (validate(HelixParams)) and a refused one
 // leaves the last good one in force.
 //
+// Missions (MissionUpload, firmware/mission/mission_receiver.hpp): parts are assembled as they
+// arrive; a complete upload is answered at once with a MissionAck (in the outbox, which a
+// driver sends after the frame; the lockstep driver does), accepted missions are swapped into
+// the controller at the first step at or after their effective time (answered again, active),
+// a refused one leaves the mission in force as it is.
+//
 // Neighbours' trajectories are applied to the controller just before a step, and only those
 // stamped before the step time: a plan broadcast at this same instant (a faster neighbour in
 // a multi-process run) waits for the next step, exactly as in the in-process SIL.
@@ -49,6 +55,7 @@
 #include "firmware/app/perf_counter.hpp"
 #include "firmware/control/formation_controller.hpp"
 #include "firmware/formation/neighbour_liveness.hpp"
+#include "firmware/mission/mission_receiver.hpp"
 #include "firmware/msg/vehicle_messages.hpp"
 #include "firmware/protocol/bus_codec.hpp"
 
@@ -92,6 +99,7 @@ struct AppCounters {
   std::uint32_t neighbour_drops = 0;    // neighbours dropped from the cost (link timed out)
   std::uint32_t neighbour_rejoins = 0;  // dropped neighbours heard again and back in the cost
   std::uint32_t leader_only_steps = 0;  // steps with neighbours configured but none in the cost
+  MissionRxCounters mission{};          // mission upload parts and uploads, by fate
 };
 
 class VehicleApp {
@@ -111,7 +119,12 @@ class VehicleApp {
 
   const can::CanFrame* outbox() const { return outbox_.data(); }
   std::size_t outbox_size() const { return outbox_count_; }
-  void clear_outbox() { outbox_count_ = 0; }
+  // Frames queued by on_frame (mission answers) stay in the outbox through the next step until
+  // the driver sends them.
+  void clear_outbox() {
+    outbox_count_ = 0;
+    held_frames_ = 0;
+  }
 
   // The driver reports a missed period (woke up late) or a failed send.
   void note_deadline_miss() { ++counters_.deadline_misses; }
@@ -130,6 +143,7 @@ class VehicleApp {
   const PerfCounter& publish_perf() const { return publish_perf_; }
   const AppConfig& config() const { return config_; }
   const NeighbourLiveness& neighbour_links() const { return liveness_; }
+  const MissionReceiver& missions() const { return mission_rx_; }
   // Bit k: neighbour slot k timed out and is out of the cost (the status field).
   std::uint8_t neighbours_lost() const;
 
@@ -142,6 +156,9 @@ class VehicleApp {
   bool nav_frozen(const NavSolution& n) const;
   bool command_ok(const Vec5& tau) const;
   void apply_leader_reference(const HelixParams& helix);
+  void apply_mission_part(const MissionUploadPart& p);
+  void swap_in_due_mission(time_us t);
+  void send_ack(const MissionAck& a);
   VehicleMode choose_mode(time_us t);
   void publish(time_us t, bool with_plan);
   void push_frames(std::size_t n);
@@ -185,8 +202,10 @@ class VehicleApp {
   Status last_status_ = Status::kNotReady;
   AppCounters counters_{};
   PerfCounter decode_perf_{}, control_perf_{}, publish_perf_{};
+  MissionReceiver mission_rx_{};
   std::array<can::CanFrame, kOutboxFrames> outbox_{};
   std::size_t outbox_count_ = 0;
+  std::size_t held_frames_ = 0;  // outbox_[0, held_frames_): queued between steps
 };
 
 }  // namespace auv

@@ -133,6 +133,20 @@ Status FormationController::on_trajectory(const TrajectoryBroadcast& b) {
   return Status::kInvalidArgument;
 }
 
+Status FormationController::replace_mission(const ReferencePath& path,
+                                            const OffsetSchedule& changes) {
+  if (!configured_) return Status::kNotReady;
+  if (validate(path, path_limits(config_.limits)) != PathStatus::kOk ||
+      validate(changes, config_.offset, relative0_, config_.neighbours.count,
+               offset_bounds(config_.limits)) != ScheduleStatus::kOk) {
+    return Status::kInvalidArgument;
+  }
+  config_.reference = path;
+  config_.offset_changes = changes;
+  config_.neighbours.relative = relative0_;  // the next step blends from here
+  return Status::kOk;
+}
+
 // Relative offsets d_ij at t while a formation change blends them (held over the horizon).
 void FormationController::update_relative_offsets(time_us t) {
   if (config_.offset_changes.count == 0) return;

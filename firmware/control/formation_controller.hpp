@@ -84,6 +84,14 @@ class FormationController {
   // from the next step on (0: the configured caps again). The fault campaign's solver_caps.
   void set_solver_caps(std::uint16_t caps);
 
+  // Replaces the virtual leader's path and the formation changes from the next step on (an
+  // uploaded mission, checked by check_mission against this configuration). Copied in place,
+  // nothing reallocated; the estimates, the solvers' warm starts and the neighbours' plans are
+  // kept (the Lyapunov laws work on the error to whatever reference the step samples). The
+  // changes blend from the configured offset d_ir and relative offsets, as configured ones do.
+  // kInvalidArgument (and nothing changed) if either fails its check.
+  Status replace_mission(const ReferencePath& path, const OffsetSchedule& changes);
+
   // One control step at time t. Needs at least one navigation sample.
   Status step(time_us t, ControlOutput* out);
   // One step of the fallback laws (bounded backstepping on the fallback observer), whatever
@@ -163,7 +171,7 @@ class FormationController {
 
   ControllerConfig config_{};
   std::array<Vec5, kMaxNeighbours> relative0_{};  // d_ij before the first formation change
-  MpcSettings configured_mpc_{};  // the caps set_solver_caps(0) restores
+  MpcSettings configured_mpc_{};                  // the caps set_solver_caps(0) restores
   Model model_{};
   bool configured_ = false;
   bool have_nav_ = false;

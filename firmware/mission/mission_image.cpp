@@ -96,6 +96,8 @@ const char* to_string(MissionReason r) {
       return "path refused";
     case MissionReason::kSchedule:
       return "formation changes refused";
+    case MissionReason::kIncomplete:
+      return "upload incomplete (parts missing)";
   }
   return "unknown";
 }

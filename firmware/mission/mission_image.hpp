@@ -56,6 +56,7 @@ enum class MissionReason : std::uint8_t {
   kFleet,           // the fleet does not cover this vehicle or one of its neighbours
   kPath,            // build_route() refused the route (detail: PathStatus)
   kSchedule,        // validate() refused the formation changes (detail: ScheduleStatus)
+  kIncomplete,      // the upload's parts did not all arrive before another upload began
 };
 
 const char* to_string(MissionReason r);

@@ -193,9 +193,10 @@ TEST_CASE("app: a failing MPC step -> the controller's fallback laws, reported a
 }
 
 TEST_CASE("app: one controller, one fallback path: sizeof(VehicleApp) has no second controller") {
-  // What the app is made of: its controller, codec, outbox, neighbour plans and scalars.
-  constexpr std::size_t parts = sizeof(FormationController) + sizeof(can::Decoder) +
-                                sizeof(can::Encoder) + sizeof(can::Decoded) +
+  // What the app is made of: its controller, codec, outbox, neighbour plans, mission receiver
+  // and scalars.
+  constexpr std::size_t parts = sizeof(FormationController) + sizeof(MissionReceiver) +
+                                sizeof(can::Decoder) + sizeof(can::Encoder) + sizeof(can::Decoded) +
                                 VehicleApp::kOutboxFrames * sizeof(can::CanFrame) +
                                 2 * kMaxNeighbours * sizeof(TrajectoryBroadcast) +
                                 sizeof(ControlOutput) + sizeof(AppConfig) + 1024;
@@ -385,13 +386,13 @@ TEST_CASE(
   acceptance_filters(b.app, f);
   std::size_t passed = 0;
   for (std::uint32_t id = 0; id <= 0x7FF; ++id) {
-    const bool expected = id == 0x010 || id == 0x018 || id == 0x021 || id == 0x031 || id == 0x101 ||
-                          id == 0x111 || (id & 0x7F0) == 0x200;
+    const bool expected = id == 0x010 || id == 0x014 || id == 0x018 || id == 0x01C || id == 0x021 ||
+                          id == 0x031 || id == 0x101 || id == 0x111 || (id & 0x7F0) == 0x200;
     INFO("id 0x" << std::hex << id);
     REQUIRE(hal::passes(f, kAcceptanceFilters, id) == expected);
     passed += expected ? 1 : 0;
   }
-  REQUIRE(passed == 6 + 16);
+  REQUIRE(passed == 8 + 16);
   // Everything the decoder listens to passes: the neighbours' trajectories among them.
   for (std::uint8_t k = 0; k < b.app.config().controller.neighbours.count; ++k) {
     const std::uint8_t n = b.app.config().controller.neighbours.index[k];
