@@ -78,6 +78,11 @@ add_test(NAME can_sil_multiprocess_hub_classic
           ${PROJECT_SOURCE_DIR} hub:ctest_classic_${AUV_REAL_FLOAT} --classic)
 set_tests_properties(can_sil_multiprocess_hub_fd can_sil_multiprocess_hub_classic
   PROPERTIES LABELS "can;multiprocess" TIMEOUT 120)
+# A mission uploaded over CAN between processes gives the in-process closed loop.
+add_test(NAME can_sil_mission_upload_hub
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/can/mission_sil.sh ${PROJECT_BINARY_DIR}
+          ${PROJECT_SOURCE_DIR} hub:ctest_mission_${AUV_REAL_FLOAT})
+set_tests_properties(can_sil_mission_upload_hub PROPERTIES LABELS "can;multiprocess" TIMEOUT 180)
 # Node faults between processes: killed, stopped, restarted, and a firmware hung from outside.
 add_test(NAME can_sil_node_faults_hub
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/can/node_faults_sil.sh ${PROJECT_BINARY_DIR}

@@ -4,6 +4,7 @@
 #include <map>
 #include <memory>
 #include <stdexcept>
+#include <utility>
 
 #include "firmware/app/lockstep_driver.hpp"
 #include "firmware/core/math.hpp"
@@ -14,6 +15,7 @@
 #include "sim_host/can_sil/firmware_processes.hpp"
 #include "sim_host/can_sil/vehicle_file.hpp"
 #include "sim_host/runner/fleet_loop.hpp"
+#include "sim_host/runner/mission_upload.hpp"
 
 namespace auv::sim {
 namespace {
@@ -70,7 +72,11 @@ class InProcessFirmware {
     state_.assign(n, NodeState::kRunning);
     for (std::size_t i = 0; i < n; ++i) {
       configs_.push_back(app_config(s, i, mode));
-      const Status st = (*apps_)[i].init(configs_[i]);
+      // At start a vehicle holds its configuration without the scenario's mission, which the
+      // simulator uploads (a restarted one starts from its whole vehicle file, mission included).
+      AppConfig boot = configs_[i];
+      boot.controller = boot_config(s, boot.controller);
+      const Status st = (*apps_)[i].init(boot);
       if (st != Status::kOk) {
         throw std::runtime_error("vehicle " + std::to_string(i + 1) +
                                  ": firmware rejected its configuration: " + to_string(st));
@@ -245,8 +251,10 @@ class CanTransport final : public Transport {
   static constexpr bool kExternal = !Firmware::kInProcess;
 
  public:
-  CanTransport(std::size_t n, Bus& bus, Firmware& fw, const CanSilOptions& opt, CanSilResult* res)
+  CanTransport(std::size_t n, Bus& bus, Firmware& fw, const CanSilOptions& opt, CanSilResult* res,
+               std::vector<MissionUploadPart> upload)
       : n_(n),
+        upload_(std::move(upload)),
         bus_(bus),
         fw_(fw),
         opt_(opt),
@@ -273,6 +281,7 @@ class CanTransport final : public Transport {
       lr.helix = reference.helix;
       send_all(enc_.encode(lr, frames_.data(), frames_.size()));
     }
+    upload_mission();
     if (kExternal) {  // let announcements in flight arrive and be discarded
       const std::uint64_t until = mono_us() + 200000;
       can::CanFrame f;
@@ -397,6 +406,44 @@ class CanTransport final : public Transport {
   }
 
  private:
+  // The scenario's mission (if it has a [path]) to every vehicle as MissionUpload parts, then
+  // every vehicle's MissionAck: a refusal, or no answer within --hello-timeout, ends the run
+  // with an error naming the vehicle (and the reason).
+  void upload_mission() {
+    if (upload_.empty()) return;
+    for (const MissionUploadPart& p : upload_) {
+      send_all(enc_.encode(p, frames_.data(), frames_.size()));
+      if (!kExternal) fw_.run(now_);  // (the in-memory queues are served part by part)
+    }
+    std::vector<bool> answered(n_, false);
+    can::Decoder acks;
+    acks.listen_none();
+    acks.listen(can::MessageKind::kMissionAck, 0xFFFF);
+    const std::uint64_t give_up =
+        mono_us() + static_cast<std::uint64_t>(opt_.hello_timeout_s * 1e6);
+    std::size_t count = 0;
+    while (count < n_) {
+      can::CanFrame f;
+      if (bus_.receive(&f, kExternal ? mono_us() + 20000 : 0) == hal::RecvResult::kFrame) {
+        writer_.write(f, now_);
+        ++res_.frames_received;
+        if (!acks.accept(f, now_, &msg_) || msg_.type != can::DecodedType::kMissionAck) continue;
+        const std::size_t v = msg_.vehicle;
+        if (v >= n_ || msg_.ack.mission_id != kScenarioMissionId || answered[v]) continue;
+        if (msg_.ack.state == MissionState::kRefused) {
+          throw std::runtime_error(refusal_text(v, msg_.ack));
+        }
+        answered[v] = true;
+        ++count;
+        continue;
+      }
+      if (!kExternal || mono_us() > give_up) {
+        throw std::runtime_error("no answer to the scenario's mission upload from vehicle(s)" +
+                                 missing(answered));
+      }
+    }
+  }
+
   static std::string missing(const std::vector<bool>& seen) {
     std::string who;
     for (std::size_t i = 0; i < seen.size(); ++i)
@@ -605,6 +652,7 @@ class CanTransport final : public Transport {
   }
 
   std::size_t n_;
+  std::vector<MissionUploadPart> upload_;  // the scenario's mission (empty: none)
   Bus& bus_;
   Firmware& fw_;
   const CanSilOptions& opt_;
@@ -631,7 +679,9 @@ class CanTransport final : public Transport {
 template <class Bus, class Firmware>
 CanSilResult run_over_can(const Scenario& s, Bus& bus, Firmware& fw, const CanSilOptions& opt) {
   CanSilResult res;
-  CanTransport<Bus, Firmware> transport(s.vehicles.size(), bus, fw, opt, &res);
+  std::vector<MissionUploadPart> upload = scenario_upload(s);
+  if (opt.alter_upload) opt.alter_upload(&upload);
+  CanTransport<Bus, Firmware> transport(s.vehicles.size(), bus, fw, opt, &res, std::move(upload));
   LoopOptions loop;
   loop.progress = opt.progress;
   loop.label = "CAN SIL";

@@ -41,6 +41,9 @@ struct CanSilOptions {
   bool progress = false;
   // Fault injection (tests): return true to withhold vehicle i's navigation sample at t.
   std::function<bool(std::size_t vehicle, double t)> drop_nav;
+  // Fault injection (tests): alters the scenario's mission upload before it is sent (e.g. a
+  // flipped bit, which every vehicle must refuse).
+  std::function<void(std::vector<MissionUploadPart>*)> alter_upload;
   // Raw frames the simulator puts on the bus at a given time (before that instant's
   // navigation frames), e.g. a malformed frame to show that the firmware drops it.
   std::vector<std::pair<double, can::CanFrame>> inject;

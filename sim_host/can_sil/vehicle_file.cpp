@@ -296,10 +296,8 @@ Checked make(const Scenario& s, std::size_t i, const VehicleFileOptions& o) {
       p.state_penalty != q.state_penalty) {
     throw std::runtime_error("[mpc]: a vehicle file gives both DLMPC layers the same settings");
   }
-  if (!s.mission.changes.empty()) {
-    throw std::runtime_error(
-        "[[formation_change]]: a vehicle file does not carry formation changes (yet)");
-  }
+  // Formation changes are not part of the file: they reach the firmware with the mission the
+  // simulator uploads (MissionUpload, sim_host/runner/mission_upload.hpp), as the route does.
   if (direct.app.controller.reference.kind == PathKind::kRoute && !s.mission.has_path) {
     throw std::runtime_error("the scenario's route has no [path] description to write");
   }

@@ -5,7 +5,9 @@
 #include <string>
 
 #include "firmware/formation/neighbour_liveness.hpp"
+#include "firmware/mission/mission_receiver.hpp"
 #include "sim_host/runner/fleet_loop.hpp"
+#include "sim_host/runner/mission_upload.hpp"
 
 namespace auv::sim {
 namespace {
@@ -70,13 +72,15 @@ ControllerConfig controller_config(const Scenario& s, std::size_t i) {
 namespace {
 
 // The controllers in this process: navigation and the neighbours' plans are handed over as
-// the values a CAN frame would carry; the applied force is fed back directly.
+// the values a CAN frame would carry, the scenario's mission as the MissionUpload parts a
+// vehicle receives (assembled and checked by the firmware's MissionReceiver, swapped in at the
+// first step); the applied force is fed back directly.
 class InProcessTransport final : public Transport {
  public:
   InProcessTransport(const Scenario& s, const RunOptions& options)
-      : s_(s), options_(options), controllers_(s.vehicles.size()) {
+      : s_(s), options_(options), controllers_(s.vehicles.size()), upload_(scenario_upload(s)) {
     for (std::size_t i = 0; i < controllers_.size(); ++i) {
-      const ControllerConfig cfg = controller_config(s, i);
+      const ControllerConfig cfg = boot_config(s, controller_config(s, i));
       const Status st = controllers_[i].configure(cfg);
       links_[i].reset(cfg.neighbours.count, cfg.control_period + cfg.control_period / 2,
                       5 * cfg.control_period);  // the CAN SIL's vehicles' neighbour_timeout
@@ -90,12 +94,37 @@ class InProcessTransport final : public Transport {
     }
   }
 
-  void start(const ReferencePath&) override {}  // the reference is part of the configuration
+  // A helix is part of the configuration; a scenario's mission is uploaded to every vehicle,
+  // and every vehicle must accept it.
+  void start(const ReferencePath&) override {
+    for (std::size_t i = 0; i < controllers_.size(); ++i) {
+      rx_[i].reset();
+      MissionAck last;
+      bool answered = false;
+      for (const MissionUploadPart& p : upload_) {
+        MissionAck acks[2];
+        const std::size_t n =
+            rx_[i].on_part(p, static_cast<std::uint8_t>(i), controllers_[i].config(), acks);
+        if (n > 0) {
+          last = acks[n - 1];
+          answered = true;
+        }
+      }
+      if (upload_.empty()) continue;
+      if (!answered) {
+        throw std::runtime_error("vehicle " + std::to_string(i + 1) +
+                                 " did not answer the scenario's mission upload");
+      }
+      if (last.state == MissionState::kRefused) throw std::runtime_error(refusal_text(i, last));
+    }
+  }
   void deliver_nav(std::size_t i, const NavSolution& nav) override {
     // A vehicle (re)joining the fleet starts afresh, as a vehicle's safe mode forgets its
-    // estimates and plans while its navigation is missing (firmware/app/vehicle_app.hpp).
+    // estimates and plans while its navigation is missing (firmware/app/vehicle_app.hpp); the
+    // mission it flies stays (the app keeps it in its configuration).
     if (!in_fleet_[i]) {
-      (void)controllers_[i].configure(controller_config(s_, i));
+      (void)controllers_[i].configure(boot_config(s_, controller_config(s_, i)));
+      if (mission_active_[i]) swap_in(i);
       in_fleet_[i] = true;
     }
     controllers_[i].on_nav(nav);
@@ -138,6 +167,10 @@ class InProcessTransport final : public Transport {
       }
     }
     for (std::size_t i = 0; i < n; ++i) {
+      if (rx_[i].take_due(t)) {  // an accepted mission at its effective time
+        swap_in(i);
+        mission_active_[i] = true;
+      }
       ControlOutput c;
       if (options_.on_controller_step_begin)
         options_.on_controller_step_begin(i, controllers_[i], t);
@@ -179,9 +212,20 @@ class InProcessTransport final : public Transport {
   }
 
  private:
+  void swap_in(std::size_t i) {
+    if (controllers_[i].replace_mission(rx_[i].pending_path(), rx_[i].pending_schedule()) !=
+        Status::kOk) {
+      throw std::runtime_error("vehicle " + std::to_string(i + 1) +
+                               ": the controller refused the accepted mission");
+    }
+  }
+
   const Scenario& s_;
   const RunOptions& options_;
   std::vector<FormationController> controllers_;
+  std::vector<MissionUploadPart> upload_;
+  std::vector<MissionReceiver> rx_ = std::vector<MissionReceiver>(controllers_.size());
+  std::vector<bool> mission_active_ = std::vector<bool>(controllers_.size(), false);
   // Broadcasts on their way: delivered at control step `due` (normally the next one).
   struct Pending {
     std::uint64_t due;
