@@ -7,6 +7,7 @@
 #include "firmware/control/scheme.hpp"
 #include "firmware/reference/path.hpp"
 #include "sim_host/can_sil/vehicle_file.hpp"
+#include "sim_host/runner/mission_upload.hpp"
 #include "sim_host/runner/sil_runner.hpp"
 
 using namespace auv;
@@ -98,8 +99,13 @@ TEST_CASE("vehicle files: a route is written as [path] and compiled by the vehic
   REQUIRE(t.find("[reference]") == std::string::npos);  // the helix is not flown
   REQUIRE(vehicle_file_config(s, 0, VehicleFileOptions{}).app.controller.reference.kind ==
           PathKind::kRoute);
-  // Formation changes are not carried by a vehicle file: the writer refuses rather than
-  // writing a file whose vehicle would fly a different mission.
+  // Formation changes are not carried by a vehicle file: they come with the mission the
+  // simulator uploads (tests/unit/test_sil_mission.cpp).
   const Scenario changes = load_scenario(scenario("waypoint_diamond_to_line.toml"));
-  REQUIRE_THROWS(vehicle_file_text(changes, 0, VehicleFileOptions{}));
+  REQUIRE(
+      vehicle_file_config(changes, 0, VehicleFileOptions{}).app.controller.offset_changes.count ==
+      0);
+  Mission m;
+  REQUIRE(scenario_mission(changes, &m));
+  REQUIRE(m.change_count == 1);
 }
