@@ -26,7 +26,7 @@ set(AUV_CPU_FLAGS "-mcpu=cortex-m7 -mfpu=${AUV_M7_FPU} -mfloat-abi=hard -mthumb"
 # the compiled segments).
 # A configuration beyond them is refused at start-up, a longer trajectory message
 # dropped as out of range.
-set(AUV_MCU_DEFINES "-DAUV_CAN_VEHICLE_DECODER=1 -DAUV_MAX_NEIGHBOURS=4 -DAUV_MAX_HORIZON=10 -DAUV_MAX_WAYPOINTS=4")
+set(AUV_MCU_DEFINES "-DAUV_CAN_VEHICLE_DECODER=1 -DAUV_MAX_NEIGHBOURS=4 -DAUV_MAX_HORIZON=10 -DAUV_MAX_WAYPOINTS=4 -DAUV_MAX_MISSION_FLEET=4")
 # -fstack-usage: a .su file of frame sizes per object, for the static stack bound
 # (tests/target/step_report.py).
 set(CMAKE_C_FLAGS_INIT "${AUV_CPU_FLAGS} ${AUV_MCU_DEFINES} -ffunction-sections -fdata-sections -fstack-usage")

@@ -67,7 +67,7 @@ class Reader {
 
 bool counts_fit(std::uint8_t fleet, std::uint8_t waypoints, std::uint8_t knots,
                 std::uint8_t changes) {
-  return fleet <= kMaxVehicles && waypoints <= kMaxWaypoints && knots <= kMaxDepthKnots &&
+  return fleet <= kMaxMissionFleet && waypoints <= kMaxWaypoints && knots <= kMaxDepthKnots &&
          changes <= kMaxFormationChanges;
 }
 

@@ -30,10 +30,19 @@ namespace auv {
 
 inline constexpr std::uint8_t kMissionVersion = 1;
 
+// Largest fleet a mission gives offsets for: the firmware's fleet maximum unless the build says
+// less (the MCU image, toolchain/arm-none-eabi-cortex-m7.cmake: AUV_MAX_MISSION_FLEET, since the
+// assembly buffer and the decoded mission grow by 80 bytes per vehicle and change).
+#ifndef AUV_MAX_MISSION_FLEET
+#define AUV_MAX_MISSION_FLEET 16
+#endif
+inline constexpr std::size_t kMaxMissionFleet =
+    AUV_MAX_MISSION_FLEET < kMaxVehicles ? AUV_MAX_MISSION_FLEET : kMaxVehicles;
+
 struct MissionChange {
-  real_t start = R(0);                      // s, mission time the blend starts
-  real_t duration = R(0);                   // s, the fleet's blend duration
-  std::array<Vec5, kMaxVehicles> offset{};  // every vehicle's new d_ir
+  real_t start = R(0);                          // s, mission time the blend starts
+  real_t duration = R(0);                       // s, the fleet's blend duration
+  std::array<Vec5, kMaxMissionFleet> offset{};  // every vehicle's new d_ir
 };
 
 struct Mission {
@@ -68,9 +77,9 @@ struct MissionVerdict {
 
 // Largest image: every count at its maximum.
 inline constexpr std::size_t kMissionHeaderBytes = 1 + 2 + 8 + 4 + 5 * 8;
-inline constexpr std::size_t kMissionMaxBytes = kMissionHeaderBytes + kMaxWaypoints * 16 +
-                                                kMaxDepthKnots * 16 +
-                                                kMaxFormationChanges * (16 + kMaxVehicles * 40) + 2;
+inline constexpr std::size_t kMissionMaxBytes =
+    kMissionHeaderBytes + kMaxWaypoints * 16 + kMaxDepthKnots * 16 +
+    kMaxFormationChanges * (16 + kMaxMissionFleet * 40) + 2;
 
 // Size of the image of m (0 if a count is above its maximum).
 std::size_t mission_image_size(const Mission& m);

@@ -115,8 +115,11 @@ MissionAck MissionReceiver::finish(const ControllerConfig& c) {
   got.version = image_[0];
   got.crc =
       size_ >= 2 ? static_cast<std::uint16_t>((image_[size_ - 2] << 8) | image_[size_ - 1]) : 0;
-  MissionVerdict v = decode_mission(image_.data(), size_, &mission_);
-  if (v.reason == MissionReason::kOk && mission_.id != upload_id_) {
+  // The decoded image lives on the stack for the check only (about 0.6 KB on the MCU build,
+  // 1.7 KB on the host): a member would cost its RAM for good.
+  Mission mission;
+  MissionVerdict v = decode_mission(image_.data(), size_, &mission);
+  if (v.reason == MissionReason::kOk && mission.id != upload_id_) {
     v.reason = MissionReason::kMalformed;  // the parts and the image name different missions
   }
   if (v.reason == MissionReason::kOk && have_active_ && !pending_ && got.id == active_.id &&
@@ -127,7 +130,7 @@ MissionAck MissionReceiver::finish(const ControllerConfig& c) {
   }
   // check_mission writes path_ and schedule_ only on acceptance, so a refusal leaves a pending
   // mission as it was.
-  if (v.reason == MissionReason::kOk) v = check_mission(mission_, c, &path_, &schedule_);
+  if (v.reason == MissionReason::kOk) v = check_mission(mission, c, &path_, &schedule_);
   ack.reason = static_cast<std::uint8_t>(v.reason);
   ack.detail = v.detail;
   if (v.reason != MissionReason::kOk) {
@@ -136,7 +139,7 @@ MissionAck MissionReceiver::finish(const ControllerConfig& c) {
     return ack;
   }
   pending_ = true;
-  effective_ = mission_.effective;
+  effective_ = mission.effective;
   pending_id_ = got;
   ack.state = MissionState::kPending;
   ++counters_.accepted;

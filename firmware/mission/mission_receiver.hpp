@@ -83,7 +83,6 @@ class MissionReceiver {
   std::size_t received_ = 0;
   std::size_t size_ = 0;  // known once the last part arrived
 
-  Mission mission_{};  // the decoded image (a member: too large for an MCU's stack)
   ReferencePath path_{};
   OffsetSchedule schedule_{};
   bool pending_ = false;

@@ -20,7 +20,7 @@ bool scenario_mission(const Scenario& s, Mission* out) {
   for (std::size_t k = 0; k < changes.size() && k < kMaxFormationChanges; ++k) {
     m.change[k].start = static_cast<real_t>(changes[k].time);
     m.change[k].duration = static_cast<real_t>(changes[k].duration);
-    for (std::size_t v = 0; v < s.vehicles.size() && v < kMaxVehicles; ++v) {
+    for (std::size_t v = 0; v < s.vehicles.size() && v < kMaxMissionFleet; ++v) {
       m.change[k].offset[v] = changes[k].offsets[v].cast<real_t>();
     }
   }
