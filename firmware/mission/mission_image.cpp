@@ -67,7 +67,7 @@ class Reader {
 
 bool counts_fit(std::uint8_t fleet, std::uint8_t waypoints, std::uint8_t knots,
                 std::uint8_t changes) {
-  return fleet <= kMaxVehicles && waypoints <= kMaxWaypoints && knots <= kMaxDepthKnots &&
+  return fleet <= kMaxMissionFleet && waypoints <= kMaxWaypoints && knots <= kMaxDepthKnots &&
          changes <= kMaxFormationChanges;
 }
 
@@ -96,6 +96,8 @@ const char* to_string(MissionReason r) {
       return "path refused";
     case MissionReason::kSchedule:
       return "formation changes refused";
+    case MissionReason::kIncomplete:
+      return "upload incomplete (parts missing)";
   }
   return "unknown";
 }
