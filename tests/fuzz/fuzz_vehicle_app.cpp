@@ -8,6 +8,14 @@
 //     changed the timeouts), the step sends a ForceCommand.
 // A failed oracle aborts (a finding). The scheme is chosen by the first input byte.
 //
+// Two targets are built from this file. fuzz_vehicle_app drives the message handling and the
+// mode machine with the cheap schemes (backstepping, ASTASMC) for up to 20 steps per input;
+// fuzz_vehicle_app_mpc (AUV_FUZZ_APP_MPC=1) starts in one of the two MPC schemes (hierarchical
+// or conventional DLMPC) and runs up to 8 steps per input, since one MPC step under ASan costs
+// about as much as a whole 40-step input of the cheap schemes. Mode commands may switch the
+// scheme; in fuzz_vehicle_app a switch to an MPC scheme is mapped to the other cheap one. The app
+// is one persistent object, re-initialised in place per input (as init() does on the vehicle).
+//
 // AUV_FUZZ_SKIP_KNOWN=1 stops generating the inputs of defects known and tracked
 // separately (future stamps, a helix of zero radius or rate), so a long run can look past them.
 #include <fuzzer/FuzzedDataProvider.h>
@@ -34,8 +42,19 @@ namespace {
 
 using namespace auv;
 
+#ifndef AUV_FUZZ_APP_MPC
+#define AUV_FUZZ_APP_MPC 0
+#endif
+#if AUV_FUZZ_APP_MPC
+const char* const kSchemes[2] = {"hierarchical_dlmpc", "conventional_dlmpc"};
+constexpr int kMaxSteps = 8;  // a few full MPC steps: enough to leave start-up and warm-start
+#else
+const char* const kSchemes[2] = {"backstepping", "astasmc"};
+constexpr int kMaxSteps = 20;  // two seconds: nav timeout, safe, recovery_hold, run again
+#endif
+
 bool g_skip_known = false;
-AppConfig g_config[4];  // per scheme, vehicle 1 of the paper scenario
+AppConfig g_config[2];  // per scheme, vehicle 1 of the paper scenario
 VehicleApp* g_app = nullptr;
 
 [[noreturn]] void finding(const char* what, int step) {
@@ -62,9 +81,7 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
   g_skip_known = e != nullptr && e[0] == '1';
   const sim::Scenario base =
       sim::load_scenario(std::string(AUV_SOURCE_DIR) + "/sim_host/scenarios/paper.toml");
-  static const char* kSchemes[4] = {"backstepping", "hierarchical_dlmpc", "conventional_dlmpc",
-                                    "astasmc"};
-  for (int k = 0; k < 4; ++k) {
+  for (int k = 0; k < 2; ++k) {
     sim::Scenario s = base;
     s.scheme = kSchemes[k];
     g_config[k] = sim::app_config(s, 1, can::FrameMode::kFd);
@@ -75,15 +92,19 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   FuzzedDataProvider in(data, size);
-  const AppConfig& cfg = g_config[in.ConsumeIntegral<std::uint8_t>() & 3u];
+  const AppConfig& cfg = g_config[in.ConsumeIntegral<std::uint8_t>() & 1u];
   VehicleApp& app = *g_app;
   if (app.init(cfg) != Status::kOk) std::abort();
   const std::uint8_t me = cfg.controller.vehicle_index;
   const Vec5 tau_max = cfg.controller.limits.tau_max;
   const time_us h = cfg.controller.control_period;
 
-  can::Encoder enc(cfg.frame_mode);
-  can::Decoder out;
+  // The harness's own encoder and the decoder that reads the app's output persist too, reset
+  // in place per input (the decoder is ~40 KB: constructing one per input cost a tenth of it).
+  static can::Encoder enc;
+  static can::Decoder out;
+  enc.reset(cfg.frame_mode);
+  out.reset();
   out.listen_none();
   out.listen(can::MessageKind::kForceCommand, 0xFFFF);
   can::CanFrame frames[can::kMaxFramesPerTransfer];
@@ -97,7 +118,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   auto deliver = [&](std::size_t n) {
     for (std::size_t k = 0; k < n; ++k) app.on_frame(frames[k], now);
   };
-  for (int step = 0; step < 40 && in.remaining_bytes() > 0; ++step) {
+  for (int step = 0; step < kMaxSteps && in.remaining_bytes() > 0; ++step) {
     // Inputs of this period, then its step.
     for (int ev = 0; ev < 16 && in.remaining_bytes() > 0; ++ev) {
       const std::uint8_t kind = in.ConsumeIntegral<std::uint8_t>() % 8;
@@ -136,6 +157,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         ModeCommand m;
         m.mode = static_cast<VehicleMode>(in.ConsumeIntegralInRange<int>(0, 3));
         m.scheme = in.ConsumeIntegral<std::uint8_t>();
+#if !AUV_FUZZ_APP_MPC
+        // A switch to an MPC scheme becomes one to the other cheap scheme here (the MPC
+        // target covers those switches); unknown and "no change" values stay.
+        if (m.scheme == static_cast<std::uint8_t>(Scheme::kHierarchicalDlmpc)) {
+          m.scheme = static_cast<std::uint8_t>(Scheme::kAstasmc);
+        } else if (m.scheme == static_cast<std::uint8_t>(Scheme::kConventionalDlmpc)) {
+          m.scheme = static_cast<std::uint8_t>(Scheme::kBackstepping);
+        }
+#endif
         deliver(enc.encode(me, m, frames, can::kMaxFramesPerTransfer));
       } else if (kind == 5) {
         ParameterCommand p;
