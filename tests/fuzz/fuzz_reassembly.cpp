@@ -21,7 +21,6 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
-#include <vector>
 
 #include "firmware/protocol/transfer.hpp"
 
@@ -31,19 +30,28 @@ using namespace auv::can;
 
 bool g_any_loss = false;
 
+constexpr std::size_t kMaxTransfers = 8;
+
+// One transfer as sent. Fixed-size and kept in a static pool: allocating and zeroing the
+// frames of eight transfers per input cost about a third of the run time under ASan.
 struct Sent {
-  std::vector<std::uint8_t> payload;
-  std::vector<CanFrame> frames;
+  std::array<std::uint8_t, kMaxPayloadBytes> payload;
+  std::size_t size;
+  std::array<CanFrame, kMaxFramesPerTransfer> frames;
+  std::size_t n_frames;
 };
 
 struct Sender {
   std::uint16_t id = 0;
-  std::vector<Sent> transfers;
+  std::array<const Sent*, kMaxTransfers> transfers{};
+  std::size_t n_transfers = 0;
   std::size_t next_transfer = 0, next_frame = 0;  // the next frame to put on the bus
   long last_delivered = -1;                       // index of the last completed transfer
   bool last_lost = false;                         // the previous frame of this id was lost
-  bool done() const { return next_transfer >= transfers.size(); }
+  bool done() const { return next_transfer >= n_transfers; }
 };
+
+std::array<Sent, kMaxTransfers> g_sent;
 
 [[noreturn]] void finding(const char* what, std::size_t sender, std::size_t transfer) {
   std::fprintf(stderr, "reassembly oracle: %s (sender %zu, transfer %zu)\n", what, sender,
@@ -69,21 +77,21 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   static const std::uint16_t kIds[4] = {0x120, 0x121, 0x7FF, 0x000};
   for (std::size_t k = 0; k < n_senders; ++k) senders[k].id = kIds[k];
 
-  const std::size_t n_transfers = in.ConsumeIntegralInRange<std::size_t>(1, 8);
+  const std::size_t n_transfers = in.ConsumeIntegralInRange<std::size_t>(1, kMaxTransfers);
   std::array<std::uint8_t, 4> tid{};
   for (std::size_t j = 0; j < n_transfers; ++j) {
     Sender& s = senders[in.ConsumeIntegralInRange<std::size_t>(0, n_senders - 1)];
-    Sent t;
+    Sent& t = g_sent[j];
     const std::size_t n = in.ConsumeIntegralInRange<std::size_t>(0, kMaxPayloadBytes);
-    t.payload = in.ConsumeBytes<std::uint8_t>(n);
-    while (t.payload.size() < n) t.payload.push_back(static_cast<std::uint8_t>(t.payload.size()));
-    t.frames.resize(kMaxFramesPerTransfer);
+    t.size = n;
+    for (std::size_t b = in.ConsumeData(t.payload.data(), n); b < n; ++b) {
+      t.payload[b] = static_cast<std::uint8_t>(b);
+    }
     const std::size_t k = static_cast<std::size_t>(&s - senders.data());
-    const std::size_t nf =
+    t.n_frames =
         make_frames(s.id, tid[k]++, mode, t.payload.data(), n, t.frames.data(), t.frames.size());
-    if (nf == 0) std::abort();  // every payload up to kMaxPayloadBytes must fit
-    t.frames.resize(nf);
-    s.transfers.push_back(std::move(t));
+    if (t.n_frames == 0) std::abort();  // every payload up to kMaxPayloadBytes must fit
+    s.transfers[s.n_transfers++] = &t;
   }
 
   std::uint64_t now = 1000000;
@@ -100,9 +108,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       --pick;
     }
     Sender& s = senders[k];
-    const Sent& t = s.transfers[s.next_transfer];
+    const Sent& t = *s.transfers[s.next_transfer];
     const CanFrame& f = t.frames[s.next_frame];
-    const bool first = s.next_frame == 0, last = s.next_frame + 1 == t.frames.size();
+    const bool first = s.next_frame == 0, last = s.next_frame + 1 == t.n_frames;
     const unsigned action = ev >> 2;  // 0..63
     now += 50;
     bool deliver = true, twice = false, skip_transfer = false;
@@ -129,7 +137,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       if (static_cast<long>(s.next_transfer) <= s.last_delivered) {
         finding("a transfer delivered twice", k, s.next_transfer);
       }
-      const std::size_t n = t.payload.size();
+      const std::size_t n = t.size;
       if (rx.payload_size() < n || rx.payload_size() > n + kFdMaxLen) {
         finding("delivered payload of the wrong size", k, s.next_transfer);
       }
@@ -144,7 +152,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       rx.commit();
     }
     s.last_lost = !deliver;
-    if (++s.next_frame == t.frames.size()) {
+    if (++s.next_frame == t.n_frames) {
       ++s.next_transfer;
       s.next_frame = 0;
     }
