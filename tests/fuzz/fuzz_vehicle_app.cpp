@@ -100,7 +100,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const time_us h = cfg.controller.control_period;
 
   // The harness's own encoder and the decoder that reads the app's output persist too, reset
-  // in place per input (the decoder is ~40 KB: constructing one per input cost a tenth of it).
+  // in place per input (the decoder is ~40 KB: no construction and zeroing per input).
   static can::Encoder enc;
   static can::Decoder out;
   enc.reset(cfg.frame_mode);
