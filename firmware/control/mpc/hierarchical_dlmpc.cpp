@@ -196,6 +196,20 @@ void velocity_reference_and_box(const ControllerConfig& c, const Model& model, c
   if (q_lo > vd->x_lo[kQ]) vd->x_lo[kQ] = q_lo;
 }
 
+// The velocity one Euler step of h reaches when each axis is driven toward nu_target with the
+// force that gets there in one step, clipped to +-tau_max.
+inline Vec5 euler_step_toward(const Model& model, const Limits& l, const MpcInput& in,
+                              const Vec5& nu_target, real_t h) {
+  const Vec5 base = model.coriolis(in.nu) + model.damping(in.nu) - in.tau_d_hat;
+  Vec5 nu1;
+  for (int i = 0; i < 5; ++i) {
+    const real_t tau =
+        clamp(base[i] + model.mass[i] * (nu_target[i] - in.nu[i]) / h, -l.tau_max[i], l.tau_max[i]);
+    nu1[i] = in.nu[i] + h * (tau - base[i]) / model.mass[i];
+  }
+  return nu1;
+}
+
 // Admissible first force (docs/solver.md, "Velocity box"): the plant applies tau_0 for h
 // before the next solve can react, so the velocity it reaches must stay in the box even with
 // model error. Per axis, the Euler step nu_1 = nu_0 + h (tau - base) / M + err with
@@ -207,19 +221,28 @@ void velocity_reference_and_box(const ControllerConfig& c, const Model& model, c
 // back; the result is always inside the force box. base is evaluated at the step's midpoint
 // nu_mid, estimated from the previous plan's prediction for t + h: in the transient the other
 // axes' accelerations change the Coriolis coupling within the step by more than the box margin
-// (q: ~0.01 rad/s when heave reverses at full force).
+// (q: ~0.01 rad/s when heave reverses at full force). When the new plan reverses an axis, that
+// prediction is stale (it still follows the old plan), so a second midpoint comes from one
+// Euler step toward the new plan's first velocity with the force clipped to its box; per axis
+// the tighter room of the two is kept (at full-speed surge reversals the Munk moment of the old
+// prediction took q and r up to 5 % past their box).
 template <class Data>
 void first_step_boxes(const ControllerConfig& c, const Model& model, const MpcInput& in,
-                      const Vec5& nu_mid, const Vec5& err, real_t h, Data* vd) {
-  const Vec5 base = model.coriolis(nu_mid) + model.damping(nu_mid) - in.tau_d_hat;
+                      const Vec5& nu_mid_previous, const Vec5& nu_mid_plan, const Vec5& err,
+                      real_t h, Data* vd) {
+  const Vec5 base_previous =
+      model.coriolis(nu_mid_previous) + model.damping(nu_mid_previous) - in.tau_d_hat;
+  const Vec5 base_plan = model.coriolis(nu_mid_plan) + model.damping(nu_mid_plan) - in.tau_d_hat;
   const real_t grow = R(1) + c.mpc.model_uncertainty;
   const real_t keep = R(1) - c.mpc.velocity_margin;
   for (int i = 0; i < 5; ++i) {
     const real_t room_hi = keep * vd->x_hi[i] - in.nu[i] - err[i];
     const real_t room_lo = keep * vd->x_lo[i] - in.nu[i] + err[i];
     const real_t m_h = model.mass[i] / h;
-    real_t hi = base[i] + m_h * (room_hi >= R(0) ? room_hi / grow : room_hi * grow);
-    real_t lo = base[i] + m_h * (room_lo <= R(0) ? room_lo / grow : room_lo * grow);
+    const real_t base_hi = std::fmin(base_previous[i], base_plan[i]);
+    const real_t base_lo = std::fmax(base_previous[i], base_plan[i]);
+    real_t hi = base_hi + m_h * (room_hi >= R(0) ? room_hi / grow : room_hi * grow);
+    real_t lo = base_lo + m_h * (room_lo <= R(0) ? room_lo / grow : room_lo * grow);
     hi = clamp(hi, vd->u_lo[i], vd->u_hi[i]);
     lo = clamp(lo, vd->u_lo[i], vd->u_hi[i]);
     if (lo > hi) lo = hi;
@@ -326,7 +349,9 @@ Status HierarchicalDlmpc<N>::step(const ControllerConfig& c, const Model& model,
   if (have_vel_prediction_) {
     vel_error_bound_ = (in.nu - vel_prediction_).cwiseAbs().cwiseMax(R(0.9) * vel_error_bound_);
   }
-  first_step_boxes(c, model, in, Vec5(R(0.5) * (in.nu + nu_end)), vel_error_bound_, h, &vel_data_);
+  const Vec5 nu_toward_plan = euler_step_toward(model, c.limits, in, plan[0], h);
+  first_step_boxes(c, model, in, Vec5(R(0.5) * (in.nu + nu_end)),
+                   Vec5(R(0.5) * (in.nu + nu_toward_plan)), vel_error_bound_, h, &vel_data_);
   const VelocityTerms vt = velocity_lyapunov<N>(c, model, in, plan, h, &vel_data_);
   if (vel_sol_.valid) VelocitySolver::shift(&vel_sol_);
   vel_warm_ = vel_sol_;
