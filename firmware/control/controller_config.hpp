@@ -89,11 +89,11 @@ struct MpcSettings {
   // so that the Munk moments (m22 - m11) u v, (m11 - m33) u w at the larger of the measured and
   // the reference surge stay within these shares of the yaw and pitch moment limits; per body
   // axis, the speed toward the slot held to what brake_share of tau_max stops within the
-  // remaining error (0.5: half the thrust brakes, the rest stays for the other axes and the
-  // disturbance). 0 switches one off.
+  // remaining error (1: the time-optimal stop at full thrust on the nominal mass; the damping
+  // the curve ignores brakes too). 0 switches one off.
   real_t munk_yaw_share = R(0.7);
   real_t munk_pitch_share = R(0.5);
-  real_t brake_share = R(0.5);
+  real_t brake_share = R(1);
 };
 
 // Scheme (b), conventional DLMPC [30]: gains of the backstepping law behind its contraction

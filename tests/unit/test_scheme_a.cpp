@@ -184,6 +184,35 @@ TEST_CASE("scheme (a): the steady along-track offset does not grow with the dist
   CHECK(std::fabs(along[1]) <= bound);
 }
 
+TEST_CASE(
+    "scheme (a), firmware defaults: the braking box beats (b) on the harder sea, in the boxes") {
+  // Seed 1, 60 s (every scheme converges within 20 s). The braking box is what brings (a) below
+  // (b) here (docs/solver.md, "Velocity box"); the claim of docs/results.md is that (a) is the
+  // faster one while leaving the velocity box for at most 2 % of (b)'s time and the state box
+  // never.
+  auto run = [](const char* scheme, real_t brake_share) {
+    sim::Scenario s = sim::load_scenario(scenario("harder_sea.toml"));
+    s.scheme = scheme;
+    s.duration = 60.0;
+    s.controller.mpc.brake_share = brake_share;
+    return sim::summarize(sim::run_sil(s));
+  };
+  REQUIRE(MpcSettings{}.brake_share > R(0));
+  const sim::Summary a = run("hierarchical_dlmpc", MpcSettings{}.brake_share);
+  const sim::Summary a_off = run("hierarchical_dlmpc", R(0));
+  const sim::Summary b = run("conventional_dlmpc", MpcSettings{}.brake_share);
+  INFO(sim::format_summary(a, "(a) defaults")
+       << sim::format_summary(a_off, "(a) no braking box") << sim::format_summary(b, "(b)"));
+  REQUIRE(a.convergence_time > 0);
+  REQUIRE(b.convergence_time > 0);
+  CHECK(a.convergence_time <= b.convergence_time);
+  CHECK(a.convergence_time < a_off.convergence_time);
+  CHECK(a.state_time_outside == 0);
+  CHECK(a.velocity_time_outside <= 0.02 * b.velocity_time_outside);
+  CHECK(a.lyapunov_violations == 0);
+  CHECK(a.controller_faults == 0);
+}
+
 TEST_CASE("force-limited velocity box: damping root, Munk cap, undamped axes, off by default") {
   const VehicleParams p = vehicle_params_set_a();
   Limits l;
