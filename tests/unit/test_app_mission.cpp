@@ -15,6 +15,7 @@
 #include "firmware/protocol/bus_codec.hpp"
 #include "sim_host/can_sil/can_sil_runner.hpp"
 #include "sim_host/scenario/scenario.hpp"
+#include "tests/support/mission_fixture.hpp"
 #include "tests/support/no_heap.hpp"
 
 using namespace auv;
@@ -25,48 +26,13 @@ sim::Scenario paper() {
   return sim::load_scenario(std::string(AUV_SOURCE_DIR) + "/sim_host/scenarios/paper.toml");
 }
 
-// A 4-waypoint route (the Cortex-M7 build's maximum) near the paper fleet, with a dive and a
-// diamond-to-line change.
+// The route of tests/support/mission_fixture.hpp starting near the paper fleet.
 Mission route_mission(std::uint16_t id, time_us effective) {
-  Mission m;
-  m.id = id;
-  m.effective = effective;
-  m.fleet = 4;
-  const double wx[] = {30, 150, 150, 230};
-  const double wy[] = {0, 0, 100, 180};
-  m.route.count = 4;
-  for (int i = 0; i < 4; ++i) {
-    m.route.x[i] = static_cast<real_t>(wx[i]);
-    m.route.y[i] = static_cast<real_t>(wy[i]);
-  }
-  m.route.turn_radius = R(12);
-  m.route.ramp_length = R(6);
-  m.route.law = TimeLaw{R(1.2), R(0.6), R(20)};
-  m.route.depth.count = 2;
-  m.route.depth.s[0] = R(0);
-  m.route.depth.z[0] = R(-6);
-  m.route.depth.s[1] = R(100);
-  m.route.depth.z[1] = R(-12);
-  m.change_count = 1;
-  m.change[0].start = R(180);
-  m.change[0].duration = R(125.2);
-  for (std::uint8_t v = 0; v < 4; ++v) {
-    m.change[0].offset[v] = Vec5::Zero();
-    m.change[0].offset[v][kY] = static_cast<real_t>(-12.0 + 8.0 * v);
-  }
-  return m;
+  return test::diamond_to_line_mission(id, effective, 30);
 }
 
-struct Image {
-  std::array<std::uint8_t, kMissionMaxBytes> bytes{};
-  std::size_t size = 0;
-};
-Image image_of(const Mission& m) {
-  Image u;
-  u.size = encode_mission(m, u.bytes.data(), u.bytes.size());
-  REQUIRE(u.size > 0);
-  return u;
-}
+using Image = test::MissionBytes;
+using test::image_of;
 
 // One vehicle's app driven as the lockstep simulator drives it.
 struct Bench {

@@ -11,40 +11,14 @@
 #include "firmware/control/paper_config.hpp"
 #include "firmware/mission/mission_image.hpp"
 #include "firmware/protocol/crc16.hpp"
+#include "tests/support/mission_fixture.hpp"
 
 using namespace auv;
 
 namespace {
 
-// A 4-waypoint route (the Cortex-M7 build's maximum) with a dive, and one diamond-to-line change.
 Mission test_mission() {
-  Mission m;
-  m.id = 7;
-  m.effective = 0;
-  m.fleet = kPaperVehicleCount;
-  const double wx[] = {0, 120, 120, 200};
-  const double wy[] = {0, 0, 100, 180};
-  m.route.count = 4;
-  for (int i = 0; i < 4; ++i) {
-    m.route.x[i] = static_cast<real_t>(wx[i]);
-    m.route.y[i] = static_cast<real_t>(wy[i]);
-  }
-  m.route.turn_radius = R(12);
-  m.route.ramp_length = R(6);
-  m.route.law = TimeLaw{R(1.2), R(0.6), R(20)};
-  m.route.depth.count = 2;
-  m.route.depth.s[0] = R(0);
-  m.route.depth.z[0] = R(-6);
-  m.route.depth.s[1] = R(100);
-  m.route.depth.z[1] = R(-12);
-  m.change_count = 1;
-  m.change[0].start = R(180);
-  m.change[0].duration = R(125.2);
-  for (std::uint8_t v = 0; v < kPaperVehicleCount; ++v) {
-    m.change[0].offset[v] = Vec5::Zero();
-    m.change[0].offset[v][kY] = static_cast<real_t>(-12.0 + 8.0 * v);
-  }
-  return m;
+  return test::diamond_to_line_mission(7, 0, 0);
 }
 
 ControllerConfig vehicle(std::uint8_t i) {
@@ -53,16 +27,9 @@ ControllerConfig vehicle(std::uint8_t i) {
   return c;
 }
 
-struct Upload {
-  std::array<std::uint8_t, kMissionMaxBytes> bytes{};
-  std::size_t size = 0;
-};
+using Upload = test::MissionBytes;
 Upload encoded(const Mission& m) {
-  Upload u;
-  u.size = encode_mission(m, u.bytes.data(), u.bytes.size());
-  REQUIRE(u.size == mission_image_size(m));
-  REQUIRE(u.size > 0);
-  return u;
+  return test::image_of(m);
 }
 
 // Decode and check as a vehicle does; the path and schedule it flies stay as they were unless
