@@ -124,8 +124,9 @@ if(PkgConfig_FOUND AND NOT AUV_REAL_FLOAT)
     target_link_libraries(test_ipopt_agreement PRIVATE auv_sim auv_no_heap Catch2::Catch2WithMain
                           PkgConfig::IPOPT)
     target_compile_definitions(test_ipopt_agreement PRIVATE AUV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-    add_test(NAME test_ipopt_agreement COMMAND test_ipopt_agreement)
-    set_tests_properties(test_ipopt_agreement PROPERTIES LABELS ipopt)
+    # One ctest entry per layer: the two IPOPT sweeps run in parallel under ctest -j.
+    catch_discover_tests(test_ipopt_agreement TEST_PREFIX "test_ipopt_agreement:"
+                         EXTRA_ARGS --warn NoTests PROPERTIES LABELS ipopt)
   endif()
 endif()
 # The in-box limit (sim_host/tools/min_time), on a small case.

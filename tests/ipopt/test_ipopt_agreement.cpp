@@ -272,27 +272,40 @@ void report(const char* layer, const Agreement& a) {
               quantile(a.gap_default, 0.99), quantile(a.gap_default, 1.0));
 }
 
+// The recorded instances of the paper scenario (start-up transient included). Each layer is
+// its own test case, so ctest runs the two IPOPT sweeps in parallel.
+std::vector<DlmpcInstance> paper_instances() {
+  std::vector<DlmpcInstance> inst = test::record_instances("paper_dlmpc.toml", 60.0, 5, 20.0, 40);
+  REQUIRE(inst.size() >= 200);
+  return inst;
+}
+
+// Where the two differ, IPOPT must not have found a better point by more than 1e-6: a lower
+// IPOPT cost would mean our "converged" point is not a local minimum of the same NLP.
+void check_agreement(const Agreement& a) {
+  CHECK(a.ipopt_better <= a.instances / 20);
+  CHECK(a.agree >= a.instances * 9 / 10);
+}
+
 }  // namespace
 
-TEST_CASE("our SQP agrees with IPOPT on the recorded paper-scenario instances") {
-  const std::vector<DlmpcInstance> inst =
-      test::record_instances("paper_dlmpc.toml", 60.0, 5, 20.0, 40);
-  REQUIRE(inst.size() >= 200);
-  Agreement pos, vel;
+TEST_CASE("our SQP agrees with IPOPT on the recorded paper-scenario instances: position layer") {
+  Agreement pos;
   int active_lyapunov = 0;
-  for (const DlmpcInstance& in : inst) {
+  for (const DlmpcInstance& in : paper_instances()) {
     compare(in.position_problem, in.position_data, in.position_settings, in.position_warm, &pos);
-    compare(in.velocity_problem, in.velocity_data, in.velocity_settings, in.velocity_warm, &vel);
     if (in.position_data.a.dot(in.position_warm.u[0]) > in.position_data.b) ++active_lyapunov;
   }
   report("position", pos);
-  report("velocity", vel);
   std::printf("  instances whose warm start violates the position Lyapunov constraint: %d\n",
               active_lyapunov);
-  // Where the two differ, IPOPT must not have found a better point by more than 1e-6: a lower
-  // IPOPT cost would mean our "converged" point is not a local minimum of the same NLP.
-  const int total = pos.instances + vel.instances;
-  const int agree = pos.agree + vel.agree;
-  CHECK(pos.ipopt_better + vel.ipopt_better <= total / 20);
-  CHECK(agree >= total * 9 / 10);
+  check_agreement(pos);
+}
+
+TEST_CASE("our SQP agrees with IPOPT on the recorded paper-scenario instances: velocity layer") {
+  Agreement vel;
+  for (const DlmpcInstance& in : paper_instances())
+    compare(in.velocity_problem, in.velocity_data, in.velocity_settings, in.velocity_warm, &vel);
+  report("velocity", vel);
+  check_agreement(vel);
 }
