@@ -9,6 +9,8 @@
 #include "firmware/control/paper_config.hpp"
 #include "firmware/control/scheme.hpp"
 #include "firmware/observer/observer_kind.hpp"
+#include "firmware/reference/helix.hpp"
+#include "firmware/reference/path.hpp"
 
 namespace auv::config {
 namespace {
@@ -764,6 +766,19 @@ bool finish(Reader& r) {
     if (ps != PathStatus::kOk) {
       return r.fail_at(r.path_line, "path", "route refused (%s)", to_string(ps));
     }
+  }
+  // The controller checks the reference again at init: refuse here what it would refuse there
+  // (a helix whose speed radius |angular_rate| leaves the speed range the helix supports).
+  if (c.reference.kind == PathKind::kHelix &&
+      validate(c.reference, path_limits(c.limits)) != PathStatus::kOk) {
+    const HelixParams& h = c.reference.helix;
+    return r.fail_at(r.rate_line != 0 ? r.rate_line : r.reference_line, "reference",
+                     "expected a helix speed radius |angular_rate| in [%g, %g] m/s and "
+                     "|climb_rate| <= %g m/s, got %g m/s and %g m/s",
+                     static_cast<double>(kHelixMinHorizontalSpeed),
+                     static_cast<double>(kHelixMaxSpeed), static_cast<double>(kHelixMaxSpeed),
+                     static_cast<double>(h.radius * std::fabs(h.angular_rate)),
+                     static_cast<double>(std::fabs(h.climb_rate)));
   }
   // The controller's own checks: each is covered by a field check above, so this only fails
   // if the two drift apart; it still keeps a bad configuration from starting.

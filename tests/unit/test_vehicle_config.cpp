@@ -305,6 +305,9 @@ TEST_CASE("vehicle config: every bad file is refused with file, line, field and 
       {"[timing]\nhorizon = 5\n",
        "v.toml:2: field 'timing.horizon': expected 10 (the MPC horizon is fixed when the firmware "
        "is built), got 5"},
+      {"[reference]\nperiod = 2\n",
+       "v.toml:2: field 'reference': expected a helix speed radius |angular_rate| in [0.01, 50] "
+       "m/s and |climb_rate| <= 50 m/s, got 109.956 m/s and 0.06 m/s"},
       {"[observer]\nbeta3 = 5\n",
        "v.toml:2: field 'observer.beta3': expected beta3 < 2 alpha1 beta1 beta2 = 0.84 (Appendix "
        "A), got 5"},
