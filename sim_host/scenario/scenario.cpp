@@ -11,6 +11,7 @@
 #include "firmware/control/scheme.hpp"
 #include "firmware/core/config.hpp"
 #include "firmware/observer/observer_kind.hpp"
+#include "firmware/reference/helix.hpp"
 #include "sim_host/scenario/faults_table.hpp"
 #include "sim_host/scenario/table_reader.hpp"
 
@@ -210,6 +211,19 @@ Scenario load_scenario(const std::string& path) {
     s.helix_x = c[0];
     s.helix_y = c[1];
     s.helix_z0 = t.number("z0");
+    // The controller refuses a helix outside the speed range it supports (helix.hpp).
+    const double speed = s.helix_radius * s.helix_rate;
+    const double lo = static_cast<double>(kHelixMinHorizontalSpeed);
+    const double hi = static_cast<double>(kHelixMaxSpeed);
+    if (!(speed >= lo && speed <= hi)) {
+      t.fail("period", "expected a helix speed 2 pi radius / period in [" + TableReader::fmt(lo) +
+                           ", " + TableReader::fmt(hi) + "] m/s, got " + TableReader::fmt(speed) +
+                           " m/s");
+    }
+    if (!(std::fabs(s.helix_climb) <= hi)) {
+      t.fail("climb_rate", "expected |climb_rate| <= " + TableReader::fmt(hi) + " m/s, got " +
+                               TableReader::fmt(s.helix_climb) + " m/s");
+    }
     t.finish();
   }
   read_vehicle_model(r.sub("vehicle"), &s);

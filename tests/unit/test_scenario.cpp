@@ -116,6 +116,9 @@ TEST_CASE("each kind of bad field gives its own clear message") {
        "built"},
       {"pitch", "eta0 = [17.0, 28.0, -2.0, 0.08, 2.0]", "eta0 = [17.0, 28.0, -2.0, 0.9, 2.0]",
        "field 'vehicles[0].eta0': initial pitch must be inside limits.theta_max"},
+      {"helix", "period = 400.0", "period = 2.0",
+       "field 'reference.period': expected a helix speed 2 pi radius / period in [0.01, 50] m/s, "
+       "got 109.956 m/s"},
       {"syntax", "seed = 1", "seed = = 1", "TOML syntax error at line"},
   };
   std::set<std::string> messages;
