@@ -71,6 +71,7 @@ Status VehicleApp::init(const AppConfig& config) {
   end_requested_ = false;
   sync_pending_ = false;
   sync_time_ = 0;
+  step_begin_ = 0;
   for (NeighbourPlans& n : neighbours_) {
     n.have = {false, false};
     n.delivered_stamp = 0;
@@ -348,11 +349,11 @@ void VehicleApp::push_frames(std::size_t n) {
   outbox_count_ += n;
 }
 
-void VehicleApp::step(time_us t) {
+void VehicleApp::prepare_step(time_us t) {
   if (!ready_) return;
   outbox_count_ = held_frames_;  // mission answers not yet sent go out with this step
   held_frames_ = 0;
-  const std::uint64_t t0 = perf_now();
+  step_begin_ = perf_now();
   if (!started_) {
     started_ = true;
     start_time_ = t;
@@ -360,7 +361,11 @@ void VehicleApp::step(time_us t) {
   swap_in_due_mission(t);
   apply_neighbour_plans(t);
   update_neighbour_links(t);
+}
 
+void VehicleApp::finish_step(time_us t) {
+  if (!ready_) return;
+  const std::uint64_t t0 = step_begin_;
   const bool nav_ok = nav_fresh(t);
   if (!nav_ok)
     nav_ok_since_ = t + 1;  // "not yet": the earliest recovery is from later on

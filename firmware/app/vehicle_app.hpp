@@ -109,13 +109,27 @@ class VehicleApp {
   Status init(const AppConfig& config);
 
   void on_frame(const can::CanFrame& f, time_us now);
+  // A message its decoder already accepted, received at `now`: what on_frame does after
+  // decoding, for a driver that hands the vehicle decoded messages without a bus (the in-process
+  // SIL, which also applies the decoder's acceptance rules itself).
+  void on_message(const can::Decoded& m, time_us now) {
+    if (ready_) apply(m, now);
+  }
   // Lockstep: true once per TimeSync with the step flag, with its time.
   bool take_step_request(time_us* t);
   // True once a TimeSync with the end flag arrived (lockstep drivers exit).
   bool end_requested() const { return end_requested_; }
   // Free-running drivers: the latest mission time from a TimeSync (true once per frame).
   bool take_sync(time_us* t);
-  void step(time_us t);
+  void step(time_us t) {
+    prepare_step(t);
+    finish_step(t);
+  }
+  // step() in its two halves, for a driver that looks at the controller in between (the
+  // in-process SIL's hooks): the inputs due at t (a mission swap, the neighbours' plans and
+  // links), then the mode, the controller's step and the outbox.
+  void prepare_step(time_us t);
+  void finish_step(time_us t);
 
   const can::CanFrame* outbox() const { return outbox_.data(); }
   std::size_t outbox_size() const { return outbox_count_; }
@@ -187,6 +201,7 @@ class VehicleApp {
   bool end_requested_ = false;
   bool sync_pending_ = false;
   time_us sync_time_ = 0;
+  std::uint64_t step_begin_ = 0;  // perf clock at prepare_step
 
   // Per neighbour: the last two plans received (the newer may be from this very instant).
   struct NeighbourPlans {

@@ -43,6 +43,8 @@ struct ExternalFirmware {
   void overrun(std::size_t) {}
   void set_time(time_us) {}
   void run(time_us) {}
+  // (what a firmware elsewhere computed stays there: only ControllerStatus reports it)
+  void diagnostics(std::size_t, StepDiagnostics*) const {}
   bool can_control() const { return processes != nullptr; }
   bool stop(std::size_t i) { return processes->stop(i, signal_timeout_s); }
   void resume(std::size_t i) { processes->resume(i); }
@@ -103,9 +105,20 @@ class InProcessFirmware {
       }
     }
     held_.resize(kept);
-    for (std::size_t i = 0; i < ports_.size(); ++i) serve(i);
+    // Until every queue is empty: what a vehicle sends now (its trajectory after its step) is
+    // received now by every listener, lower ids included, as on a real bus, so a receiver's
+    // silent interface (bus_off) is judged when the frame is on the bus. Vehicles send only when
+    // they step or answer a mission part, so the second pass finds only trajectories.
+    for (int pass = 0; pass < 3; ++pass) {
+      bool any = false;
+      for (std::size_t i = 0; i < ports_.size(); ++i) any = serve(i) || any;
+      if (!any) break;
+    }
   }
   const std::vector<VehicleApp>& apps() const { return *apps_; }
+  // What vehicle i's last step reported (read from the app in this process, as a debugger
+  // would: the record equals the in-process SIL's; over the bus only ControllerStatus goes).
+  void diagnostics(std::size_t i, StepDiagnostics* d) const { *d = (*apps_)[i].last_output().diag; }
   void solver_caps(std::size_t i, std::uint16_t caps) { (*apps_)[i].set_solver_caps(caps); }
   // The vehicle's step overran its period: what its driver's clock would report.
   void overrun(std::size_t i) { (*apps_)[i].note_deadline_miss(); }
@@ -208,15 +221,18 @@ class InProcessFirmware {
     hal::BusStats stats() const { return port->stats(); }
   };
 
-  // Vehicle i handles what the bus holds for it (unless its firmware is stopped or killed).
-  void serve(std::size_t i) {
-    if (state_[i] == NodeState::kStopped) return;
+  // Vehicle i handles what the bus holds for it (unless its firmware is stopped or killed);
+  // true if there was anything.
+  bool serve(std::size_t i) {
+    if (state_[i] == NodeState::kStopped) return false;
     if (state_[i] == NodeState::kKilled) {
       discard(i);
-      return;
+      return false;
     }
+    bool any = false;
     can::CanFrame f;
     while (ports_[i].receive(&f, 0) == hal::RecvResult::kFrame) {
+      any = true;
       // A silent interface receives nothing but the lockstep trigger (the simulator's own
       // navigation frames are withheld by the fleet loop).
       if (faults_ != nullptr && faults_->bus_off(i, static_cast<double>(now_) * 1e-6) &&
@@ -225,6 +241,7 @@ class InProcessFirmware {
       }
       drivers_[i]->on_frame(f, 0);
     }
+    return any;
   }
   void discard(std::size_t i) {
     can::CanFrame f;
@@ -376,6 +393,7 @@ class CanTransport final : public Transport {
         ++res_.nodes.missed_commands;
       }
       (*out)[i].tau_cmd = tau_hold_[i];
+      if (running(i)) fw_.diagnostics(i, &(*out)[i].diag);
     }
     last_sync_ = t;
   }

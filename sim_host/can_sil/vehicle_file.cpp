@@ -89,13 +89,8 @@ config::VehicleConfig direct_config(const Scenario& s, std::size_t i, const Vehi
   v.realtime.priority = o.priority;
   v.realtime.cpu = o.cpu;
   v.realtime.lock_memory = o.lock_memory;
-  AppConfig& a = v.app;
-  a.controller = controller_config(s, i);
-  a.frame_mode = o.frame_mode;
-  a.nav_timeout = 5 * a.controller.nav_period;
-  a.neighbour_timeout = 5 * a.controller.control_period;
-  a.recovery_hold = 5 * a.controller.control_period;
-  a.autostart = true;
+  v.app = vehicle_app_config(s, i);
+  v.app.frame_mode = o.frame_mode;
   return v;
 }
 

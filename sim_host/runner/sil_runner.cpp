@@ -4,8 +4,9 @@
 #include <stdexcept>
 #include <string>
 
-#include "firmware/formation/neighbour_liveness.hpp"
-#include "firmware/mission/mission_receiver.hpp"
+#include "firmware/app/vehicle_app.hpp"
+#include "firmware/core/math.hpp"
+#include "firmware/protocol/bus_codec.hpp"
 #include "sim_host/runner/fleet_loop.hpp"
 #include "sim_host/runner/mission_upload.hpp"
 
@@ -69,74 +70,86 @@ ControllerConfig controller_config(const Scenario& s, std::size_t i) {
   return c;
 }
 
+AppConfig vehicle_app_config(const Scenario& s, std::size_t i) {
+  AppConfig a;
+  a.controller = controller_config(s, i);
+  a.nav_timeout = 5 * a.controller.nav_period;
+  a.neighbour_timeout = 5 * a.controller.control_period;
+  a.recovery_hold = 5 * a.controller.control_period;
+  a.autostart = true;
+  return a;
+}
+
 namespace {
 
-// The controllers in this process: navigation and the neighbours' plans are handed over as
-// the values a CAN frame would carry, the scenario's mission as the MissionUpload parts a
-// vehicle receives (assembled and checked by the firmware's MissionReceiver, swapped in at the
-// first step); the applied force is fed back directly.
+// Every vehicle's program in this process: the firmware's VehicleApp (its modes, navigation
+// freshness, neighbour links and mission handling: what a real vehicle runs), handed each
+// message as its decoder would deliver it — with the receive time of the lockstep CAN driver
+// (its clock: the vehicle's last step time) and the decoder's acceptance rules (a navigation
+// sample that cannot be encoded is not sent, a plan not newer than the last one from its sender
+// is stale) — and stepped at every control instant; neighbours' plans are exchanged directly.
+// Nothing of the vehicle's behaviour is modelled here, so a run equals the CAN SIL's.
 class InProcessTransport final : public Transport {
  public:
   InProcessTransport(const Scenario& s, const RunOptions& options)
-      : s_(s), options_(options), controllers_(s.vehicles.size()), upload_(scenario_upload(s)) {
-    for (std::size_t i = 0; i < controllers_.size(); ++i) {
-      const ControllerConfig cfg = boot_config(s, controller_config(s, i));
-      const Status st = controllers_[i].configure(cfg);
-      links_[i].reset(cfg.neighbours.count, cfg.control_period + cfg.control_period / 2,
-                      5 * cfg.control_period);  // the CAN SIL's vehicles' neighbour_timeout
-      in_fleet_[i] = in_fleet(s.fleet_events, i, 0.0);
+      : s_(s), options_(options), apps_(s.vehicles.size()), upload_(scenario_upload(s)) {
+    for (std::size_t i = 0; i < apps_.size(); ++i) {
+      AppConfig cfg = vehicle_app_config(s, i);
+      cfg.controller = boot_config(s, cfg.controller);
+      const Status st = apps_[i].init(cfg);
       if (st != Status::kOk) {
-        const ObserverCheck oc = check(observer_settings(cfg));
+        const ObserverCheck oc = check(observer_settings(cfg.controller));
         throw std::runtime_error(
             "vehicle " + std::to_string(i + 1) + ": controller rejected its configuration: " +
             to_string(st) + (oc != ObserverCheck::kOk ? std::string(": ") + to_string(oc) : ""));
       }
     }
+    acks_.listen_none();
+    acks_.listen(can::MessageKind::kMissionAck, 0xFFFF);
   }
 
-  // A helix is part of the configuration; a scenario's mission is uploaded to every vehicle,
-  // and every vehicle must accept it.
-  void start(const ReferencePath&) override {
-    for (std::size_t i = 0; i < controllers_.size(); ++i) {
-      rx_[i].reset();
-      MissionAck last;
-      bool answered = false;
-      for (const MissionUploadPart& p : upload_) {
-        MissionAck acks[2];
-        const std::size_t n =
-            rx_[i].on_part(p, static_cast<std::uint8_t>(i), controllers_[i].config(), acks);
-        if (n > 0) {
-          last = acks[n - 1];
-          answered = true;
-        }
+  // A helix is sent as the leader reference; a scenario's mission is uploaded to every vehicle,
+  // and every vehicle must accept it (its first answer counts, as over CAN).
+  void start(const ReferencePath& reference) override {
+    if (reference.kind == PathKind::kHelix) {
+      msg_.type = can::DecodedType::kLeaderReference;
+      msg_.leader.helix = reference.helix;
+      for (std::size_t i = 0; i < apps_.size(); ++i) hand(i, msg_);
+    }
+    if (upload_.empty()) return;
+    std::vector<bool> answered(apps_.size(), false);
+    for (const MissionUploadPart& p : upload_) {
+      msg_.type = can::DecodedType::kMissionUpload;
+      msg_.upload = p;
+      for (std::size_t i = 0; i < apps_.size(); ++i) {
+        hand(i, msg_);
+        read_acks(i, &answered);
       }
-      if (upload_.empty()) continue;
-      if (!answered) {
+    }
+    for (std::size_t i = 0; i < apps_.size(); ++i) {
+      if (!answered[i]) {
         throw std::runtime_error("vehicle " + std::to_string(i + 1) +
                                  " did not answer the scenario's mission upload");
       }
-      if (last.state == MissionState::kRefused) throw std::runtime_error(refusal_text(i, last));
     }
   }
+
   void deliver_nav(std::size_t i, const NavSolution& nav) override {
-    // A vehicle (re)joining the fleet starts afresh, as a vehicle's safe mode forgets its
-    // estimates and plans while its navigation is missing (firmware/app/vehicle_app.hpp); the
-    // mission it flies stays (the app keeps it in its configuration).
-    if (!in_fleet_[i]) {
-      (void)controllers_[i].configure(boot_config(s_, controller_config(s_, i)));
-      if (mission_active_[i]) swap_in(i);
-      in_fleet_[i] = true;
-    }
-    controllers_[i].on_nav(nav);
+    // A non-finite sample (an injected fault) cannot be encoded: the vehicle sees a dropout.
+    if (!all_finite(nav.eta) || !all_finite(nav.nu)) return;
+    msg_.type = can::DecodedType::kNav;
+    msg_.vehicle = static_cast<std::uint8_t>(i);
+    msg_.nav = nav;
+    hand(i, msg_);
   }
 
   void control_step(time_us t, std::vector<StepOutcome>* out) override {
-    const std::size_t n = controllers_.size();
+    const std::size_t n = apps_.size();
     // The broadcasts due now first (normally last step's; each delivered once, received at
-    // the previous control instant, as the lockstep CAN drivers receive it), then the
-    // neighbour links judged by receive time, then every vehicle computes on the same
-    // information.
+    // the previous control instant, when it was on the bus, as the lockstep CAN drivers receive
+    // it), then every vehicle steps on the same information.
     const double t_s = static_cast<double>(t) * 1e-6;
+    const double on_bus = static_cast<double>(prev_t_) * 1e-6;
     std::size_t kept = 0;
     for (std::size_t p = 0; p < pending_.size(); ++p) {
       const Pending& b = pending_[p];
@@ -144,43 +157,34 @@ class InProcessTransport final : public Transport {
         pending_[kept++] = b;
         continue;
       }
+      msg_.type = can::DecodedType::kTrajectory;
+      msg_.vehicle = static_cast<std::uint8_t>(b.sender);
+      msg_.trajectory = b.plan;
       for (std::size_t j = 0; j < n; ++j) {
-        if (!(s_.adjacency[j][b.sender] > 0) || faults_->bus_off(j, t_s)) continue;
+        if (!(s_.adjacency[j][b.sender] > 0) || faults_->bus_off(j, on_bus)) continue;
         // What a vehicle's decoder lets through: a plan not newer than the last one received
         // from that sender (a repeat, or one overtaken by its successor) is dropped as stale.
         if (heard_stamp_[j][b.sender].first && b.plan.stamp <= heard_stamp_[j][b.sender].second)
           continue;
         heard_stamp_[j][b.sender] = {true, b.plan.stamp};
-        controllers_[j].on_trajectory(b.plan);
-        const NeighbourSet& ns = controllers_[j].config().neighbours;
-        for (std::uint8_t k = 0; k < ns.count; ++k) {
-          if (ns.index[k] == b.sender) links_[j].heard(k, prev_t_);
-        }
+        hand(j, msg_);
       }
     }
     pending_.resize(kept);
-    for (std::size_t j = 0; j < n; ++j) {
-      if (!in_fleet(s_.fleet_events, j, t_s)) in_fleet_[j] = false;
-      const NeighbourLiveness::Changes c = links_[j].update(t);
-      for (std::uint8_t k = 0; k < links_[j].count(); ++k) {
-        if ((c.dropped >> k) & 1u) controllers_[j].drop_neighbour(k);
-      }
-    }
     for (std::size_t i = 0; i < n; ++i) {
-      if (rx_[i].take_due(t)) {  // an accepted mission at its effective time
-        swap_in(i);
-        mission_active_[i] = true;
-      }
-      ControlOutput c;
+      VehicleApp& app = apps_[i];
+      app.prepare_step(t);
       if (options_.on_controller_step_begin)
-        options_.on_controller_step_begin(i, controllers_[i], t);
-      const Status st = controllers_[i].step(t, &c);
-      if (options_.on_controller_step) options_.on_controller_step(i, controllers_[i]);
-      if (st != Status::kOk) {
-        c.command.tau = Vec5::Zero();  // no command: thrusters idle
-        c.diag.status = st;
-      } else {
-        const FaultPlan::BroadcastFate fate = faults_->broadcast(i, t_s);
+        options_.on_controller_step_begin(i, app.controller(), t);
+      app.finish_step(t);
+      if (options_.on_controller_step) options_.on_controller_step(i, app.controller());
+      app.clear_outbox();  // (nobody listens to the frames; the values are taken below)
+      clock_[i] = t;
+      const ControlOutput& c = app.last_output();
+      // Counted once per vehicle and step, as the CAN transport does.
+      const FaultPlan::BroadcastFate fate = faults_->broadcast(i, t_s);
+      // A vehicle publishes its plan in run and fallback (VehicleApp::publish).
+      if (app.mode() == VehicleMode::kRun || app.mode() == VehicleMode::kFallback) {
         for (int copy = 0; copy < fate.copies; ++copy) {
           const Pending p{step_ + 1 + fate.delay, i, c.plan};
           if (fate.after_next) {
@@ -189,7 +193,7 @@ class InProcessTransport final : public Transport {
             pending_.push_back(p);
           }
         }
-        if (!fate.after_next) {  // the ones held back go right after this one
+        if (!fate.after_next && fate.copies > 0) {  // the ones held back go right after it
           for (Pending p : reordered_[i]) {
             p.due = step_ + 1 + fate.delay;
             pending_.push_back(p);
@@ -204,28 +208,39 @@ class InProcessTransport final : public Transport {
     ++step_;
   }
 
-  void applied(std::size_t i, const Vec5d& tau_applied) override {
-    controllers_[i].on_applied_force(tau_applied.cast<real_t>());
-  }
-  void solver_caps(std::size_t i, std::uint16_t caps) override {
-    controllers_[i].set_solver_caps(caps);
-  }
+  // (The app takes its own command inside the box as applied when it steps.)
+  void solver_caps(std::size_t i, std::uint16_t caps) override { apps_[i].set_solver_caps(caps); }
+  void overrun(std::size_t i, time_us) override { apps_[i].note_deadline_miss(); }
 
  private:
-  void swap_in(std::size_t i) {
-    if (controllers_[i].replace_mission(rx_[i].pending_path(), rx_[i].pending_schedule()) !=
-        Status::kOk) {
-      throw std::runtime_error("vehicle " + std::to_string(i + 1) +
-                               ": the controller refused the accepted mission");
+  // Vehicle i receives m at its lockstep clock.
+  void hand(std::size_t i, const can::Decoded& m) { apps_[i].on_message(m, clock_[i]); }
+
+  // Vehicle i's answers to a mission part (in its outbox), read as the simulator's decoder
+  // reads them over CAN; a refusal ends the run naming the vehicle and the reason.
+  void read_acks(std::size_t i, std::vector<bool>* answered) {
+    const VehicleApp& app = apps_[i];
+    for (std::size_t k = 0; k < app.outbox_size(); ++k) {
+      if (!acks_.accept(app.outbox()[k], 0, &ack_) || ack_.type != can::DecodedType::kMissionAck)
+        continue;
+      const std::size_t v = ack_.vehicle;
+      if (v >= apps_.size() || ack_.ack.mission_id != kScenarioMissionId || (*answered)[v])
+        continue;
+      if (ack_.ack.state == MissionState::kRefused)
+        throw std::runtime_error(refusal_text(v, ack_.ack));
+      (*answered)[v] = true;
     }
+    apps_[i].clear_outbox();
   }
 
   const Scenario& s_;
   const RunOptions& options_;
-  std::vector<FormationController> controllers_;
+  std::vector<VehicleApp> apps_;
   std::vector<MissionUploadPart> upload_;
-  std::vector<MissionReceiver> rx_ = std::vector<MissionReceiver>(controllers_.size());
-  std::vector<bool> mission_active_ = std::vector<bool>(controllers_.size(), false);
+  std::vector<time_us> clock_ = std::vector<time_us>(apps_.size(), 0);  // each lockstep clock
+  can::Decoded msg_;  // (large: kept here, not on the stack)
+  can::Decoder acks_;
+  can::Decoded ack_;
   // Broadcasts on their way: delivered at control step `due` (normally the next one).
   struct Pending {
     std::uint64_t due;
@@ -242,8 +257,6 @@ class InProcessTransport final : public Transport {
           s_.vehicles.size(), std::vector<std::pair<bool, time_us>>(s_.vehicles.size()));
   std::uint64_t step_ = 0;
   time_us prev_t_ = 0;  // the previous control instant (the receive clock of its broadcasts)
-  std::vector<NeighbourLiveness> links_ = std::vector<NeighbourLiveness>(controllers_.size());
-  std::vector<bool> in_fleet_ = std::vector<bool>(controllers_.size(), true);
 };
 
 }  // namespace
