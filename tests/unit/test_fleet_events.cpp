@@ -14,9 +14,11 @@
 #include "firmware/app/vehicle_app.hpp"
 #include "sim_host/can_sil/can_sil_runner.hpp"
 #include "sim_host/metrics/metrics.hpp"
+#include "sim_host/output/csv_log.hpp"
 #include "sim_host/runner/sil_runner.hpp"
 #include "sim_host/scenario/scenario.hpp"
 #include "tests/support/scenario_variant.hpp"
+#include "tests/support/scratch_files.hpp"
 
 using namespace auv;
 using namespace auv::sim;
@@ -177,4 +179,46 @@ TEST_CASE("the in-process run of the lost/rejoin scenario: the rejoining vehicle
   REQUIRE(log.plant_rate.force_steps == 0);
   REQUIRE(log.plant_rate.velocity_steps == 0);
   REQUIRE(log.plant_rate.state_steps == 0);
+}
+
+TEST_CASE(
+    "lost and rejoining: the in-process SIL and the CAN SIL write the same run.csv byte for byte, "
+    "the rejoining vehicle in safe mode for recovery_hold") {
+  // 125 s: AUV 3 lost at 60 s, AUV 2 lost at 80 s and back at 120 s, then its recovery hold and
+  // its first broadcast. Both transports run the same VehicleApp, so its safe mode while its
+  // navigation is missing and its recovery hold after the rejoin are in both runs.
+  for (const char* scheme : {"hierarchical_dlmpc", "backstepping"}) {
+    INFO(scheme);
+    Scenario s = load_scenario(kScenario);
+    s.scheme = scheme;
+    s.duration = 125.0;
+    validate_scenario(s);
+    const RunLog in_process = run_sil(s);
+    const RunLog over_can = run_can_sil_inprocess(s, CanSilOptions{}).log;
+    const fs::path a = auv::test::scratch_file(std::string("rejoin_sil_") + scheme + ".csv");
+    const fs::path b = auv::test::scratch_file(std::string("rejoin_can_") + scheme + ".csv");
+    REQUIRE(write_run_csv(a.string(), in_process));
+    REQUIRE(write_run_csv(b.string(), over_can));
+    const std::string bytes = auv::test::slurp(a);
+    REQUIRE(bytes.size() > 1000);
+    REQUIRE(bytes == auv::test::slurp(b));
+    fs::remove(a);
+    fs::remove(b);
+    // AUV 2: its navigation stops at 80 s; nav_timeout (0.1 s) later it is in safe mode (zero
+    // command); it is back at 120 s and commands again after recovery_hold (0.5 s) of fresh
+    // navigation. (Its thrusters get nothing while it is out: the silent interface.)
+    const double h = s.control_period, hold = 0.5, nav_timeout = 0.1;
+    bool commanded_after = false;
+    for (std::size_t k = 0; k < in_process.t.size(); ++k) {
+      const double t = in_process.t[k];
+      INFO("t = " << t);
+      const VehicleSample& v = in_process.steps[k][1];
+      if (t >= 80.0 + nav_timeout - 1e-9 && t < 120.0 + hold - 1e-9) REQUIRE(v.tau_cmd.isZero(0.0));
+      if (t >= 120.0 + hold - 1e-9 && t < 120.0 + hold + h / 2) {
+        REQUIRE_FALSE(v.tau_cmd.isZero(0.0));
+        commanded_after = true;
+      }
+    }
+    REQUIRE(commanded_after);
+  }
 }
