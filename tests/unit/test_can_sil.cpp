@@ -2,6 +2,7 @@
 // run_sil(), mode transitions on missing navigation, neighbour links on silence, log replay.
 #include <catch2/catch.hpp>
 #include <cstdio>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -10,10 +11,12 @@
 #include "hal/clock.hpp"
 #include "hal/linux/candump_log.hpp"
 #include "sim_host/can_sil/can_sil_runner.hpp"
+#include "sim_host/output/csv_log.hpp"
 #include "sim_host/runner/sil_runner.hpp"
 #include "sim_host/scenario/scenario.hpp"
 #include "tests/support/no_heap.hpp"
 #include "tests/support/random.hpp"
+#include "tests/support/scratch_files.hpp"
 
 using namespace auv;
 using namespace auv::sim;
@@ -113,6 +116,14 @@ TEST_CASE("lockstep CAN SIL equals the in-process SIL bit for bit (20 s, FD and 
     opt.frame_mode = mode;
     const CanSilResult r = run_can_sil_inprocess(s, opt);
     require_identical(reference, r.log);
+    // The whole record, the vehicles' step diagnostics included: the same run.csv.
+    const auto a = auv::test::scratch_file("can_sil_eq_sil.csv");
+    const auto b = auv::test::scratch_file("can_sil_eq_can.csv");
+    REQUIRE(write_run_csv(a.string(), reference));
+    REQUIRE(write_run_csv(b.string(), r.log));
+    REQUIRE(auv::test::slurp(a) == auv::test::slurp(b));
+    std::filesystem::remove(a);
+    std::filesystem::remove(b);
     REQUIRE(r.sim_drops.total() == 0);
     for (const auto& row : r.status) {
       for (const ControllerStatusMsg& st : row) {
