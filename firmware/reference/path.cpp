@@ -145,6 +145,12 @@ void turn_setback(const Turn& t, real_t delta, real_t* d_in, real_t* d_out) {
   *d_out = std::fabs(y / sd);
 }
 
+// The fastest the law goes: it ramps monotonically between its start and cruise speeds, and a
+// ramp may slow down, so the turn-rate, pitch-rate and 3-D speed checks use the larger.
+real_t top_speed(const TimeLaw& law) {
+  return std::fmax(law.cruise_speed, law.start_speed);
+}
+
 PathStatus check_law(const TimeLaw& law, const PathLimits& lim) {
   if (!finite(law.cruise_speed) || !finite(law.start_speed) || !finite(law.ramp_time)) {
     return PathStatus::kNonFinite;
@@ -314,7 +320,7 @@ PathStatus build_route(const RouteSpec& spec, const PathLimits& lim, ReferencePa
     if (std::fabs(delta[i]) > kMaxCornerAngle) return PathStatus::kCornerTooSharp;
     if (std::fabs(delta[i]) < R(1e-6)) continue;  // collinear: no turn
     turn[i] = plan_turn(delta[i], spec.turn_radius, spec.ramp_length);
-    if (std::fabs(turn[i].kappa) * spec.law.cruise_speed > lim.yaw_rate_max) {
+    if (std::fabs(turn[i].kappa) * top_speed(spec.law) > lim.yaw_rate_max) {
       return PathStatus::kTurnRateAboveBox;
     }
     turn_setback(turn[i], delta[i], &d_in[i], &d_out[i]);
@@ -396,10 +402,10 @@ PathStatus validate(const ReferencePath& p, const PathLimits& lim) {
   }
   PathStatus st = check_law(r.law, lim);
   if (st != PathStatus::kOk) return st;
-  if (max_curvature(r) * r.law.cruise_speed > lim.yaw_rate_max) {
+  if (max_curvature(r) * top_speed(r.law) > lim.yaw_rate_max) {
     return PathStatus::kTurnRateAboveBox;
   }
-  return check_depth(r.depth, r.law.cruise_speed, lim);
+  return check_depth(r.depth, top_speed(r.law), lim);
 }
 
 PathProgress progress(const TimeLaw& law, real_t t) {

@@ -42,8 +42,8 @@ enum class PathStatus : std::uint8_t {
   kCoincidentWaypoints,     // two consecutive waypoints closer than 1 mm
   kCornerTooSharp,          // heading change above kMaxCornerAngle
   kLegTooShort,             // the turns at both ends of a leg do not fit on it at this radius
-  kTurnRateAboveBox,        // cruise speed x curvature above the yaw-rate limit
-  kSpeedAboveBox,           // cruise (3-D) speed above the speed limit
+  kTurnRateAboveBox,        // top speed (cruise or start) x curvature above the yaw-rate limit
+  kSpeedAboveBox,           // 3-D speed at the top speed above the speed limit
   kSpeedTooLow,             // cruise speed <= 0 (the tangent angles need motion)
   kAccelerationAboveLimit,  // the time law's speed ramp accelerates faster than allowed
   kBadTurnGeometry,         // turn radius <= 0 or ramp length < 0

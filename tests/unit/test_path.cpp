@@ -337,3 +337,42 @@ TEST_CASE("path: a route the fleet cannot fly is refused with its reason") {
   c.route.law.cruise_speed = R(3);
   REQUIRE(validate(c, lim) == PathStatus::kSpeedAboveBox);
 }
+
+TEST_CASE("path: a speed ramp that slows down is checked at its start speed") {
+  // The law ramps from start_speed to cruise_speed; a ramp that slows down flies its start
+  // speed first, so the turn-rate, 3-D speed and pitch-rate checks must hold at the faster end.
+  const PathLimits lim = paper_limits();
+  ReferencePath out;
+  RouteSpec r = test_route();
+  r.depth.count = 1;  // level, so only the turns matter
+  r.turn_radius = R(6);
+  r.law.cruise_speed = R(1.2);  // 1.2 / 6 = 0.2 rad/s, inside 0.24
+  r.law.ramp_time = R(200);     // the first corner (near 110 m) is flown at about 1.55 m/s
+  r.law.start_speed = R(1.4);   // 1.4 / 6 = 0.233 rad/s
+  REQUIRE(build_route(r, lim, &out) == PathStatus::kOk);
+  double peak = 0;
+  for (double t = 0; t < 200; t += 0.25) {
+    peak = std::fmax(
+        peak,
+        std::fabs(static_cast<double>(reference_at(out, static_cast<real_t>(t)).eta_dot[kPsi])));
+  }
+  REQUIRE(peak <= static_cast<double>(lim.yaw_rate_max));
+  REQUIRE(peak > 1.3 / 6);     // the corner is flown while still fast
+  r.law.start_speed = R(1.6);  // 1.6 / 6 = 0.267 rad/s > 0.24
+  REQUIRE(build_route(r, lim, &out) == PathStatus::kTurnRateAboveBox);
+
+  RouteSpec d = test_route();  // a 1 m dive over the first 10 m of track
+  d.law.ramp_time = R(40);
+  d.depth.count = 2;
+  d.depth.s = {R(0), R(10)};
+  d.depth.z = {R(-6), R(-7)};
+  // Pitch rate 5.77 x 1 / 10^2 x v: 0.069 rad/s at 1.2 m/s, 0.089 > 0.08 at 1.55 m/s.
+  d.law.start_speed = R(1.55);
+  REQUIRE(build_route(d, lim, &out) == PathStatus::kClimbAboveBox);
+  // 3-D speed: 1.6 m/s along a slope of 1.875 x 1 / 10 is above 1.6 m/s.
+  d.depth.s[1] = R(100);
+  d.law.start_speed = R(1.6);
+  REQUIRE(build_route(d, lim, &out) == PathStatus::kSpeedAboveBox);
+  d.law.start_speed = R(1.2);
+  REQUIRE(build_route(d, lim, &out) == PathStatus::kOk);
+}
