@@ -5,7 +5,8 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "AUV_BUILD_FUZZ needs clang and libFuzzer: cmake --preset host-fuzz")
 endif()
 
-set(AUV_FUZZ_TARGETS decoder reassembly vehicle_app vehicle_app_mpc candump scenario vehicle_config)
+set(AUV_FUZZ_TARGETS decoder reassembly vehicle_app vehicle_app_mpc candump scenario vehicle_config
+                     mission)
 set(AUV_FUZZ_LIBS_decoder auv_core)
 set(AUV_FUZZ_LIBS_reassembly auv_core)
 set(AUV_FUZZ_LIBS_vehicle_app auv_can_host)
@@ -13,6 +14,7 @@ set(AUV_FUZZ_LIBS_vehicle_app_mpc auv_can_host)
 set(AUV_FUZZ_LIBS_candump auv_can_host)
 set(AUV_FUZZ_LIBS_scenario auv_sim)
 set(AUV_FUZZ_LIBS_vehicle_config auv_core)
+set(AUV_FUZZ_LIBS_mission auv_sim)
 foreach(t ${AUV_FUZZ_TARGETS})
   if(t STREQUAL "vehicle_app_mpc")  # the same harness, with the MPC schemes
     add_executable(fuzz_${t} fuzz_vehicle_app.cpp)

@@ -11,7 +11,7 @@ build="${1:?usage: run.sh BUILD_DIR [SECONDS] [TARGET...]}"
 secs="${2:-20}"
 shift $(( $# >= 2 ? 2 : 1 ))
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(decoder reassembly vehicle_app vehicle_app_mpc candump scenario vehicle_config)
+[ ${#targets[@]} -gt 0 ] || targets=(decoder reassembly vehicle_app vehicle_app_mpc candump scenario vehicle_config mission)
 status=0
 for t in "${targets[@]}"; do
   exe="${build}/tests/fuzz/fuzz_${t}"
