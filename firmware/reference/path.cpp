@@ -180,8 +180,10 @@ PathStatus check_depth(const DepthProfile& d, real_t speed, const PathLimits& li
   }
   real_t slope_max = R(0);
   for (std::uint8_t i = 0; i + 1 < d.count; ++i) {
+    // At least 1 mm apart (as waypoints): closer knots at one depth passed every slope check
+    // and their 0 / (ds * ds) made the pitch rate NaN.
     const real_t ds = d.s[i + 1] - d.s[i];
-    if (!(ds > R(0))) return PathStatus::kBadDepthProfile;
+    if (!(ds > R(1e-3))) return PathStatus::kBadDepthProfile;
     const real_t dz = std::fabs(d.z[i + 1] - d.z[i]);
     if (kSmoothDMax * dz / ds > slope_max) slope_max = kSmoothDMax * dz / ds;
     // Pitch rate: |theta'| <= |z_ss| s' (1 + z_s^2 >= 1).

@@ -47,7 +47,7 @@ enum class PathStatus : std::uint8_t {
   kSpeedTooLow,             // cruise speed <= 0 (the tangent angles need motion)
   kAccelerationAboveLimit,  // the time law's speed ramp accelerates faster than allowed
   kBadTurnGeometry,         // turn radius <= 0 or ramp length < 0
-  kBadDepthProfile,         // no knot, knots not strictly increasing in s
+  kBadDepthProfile,         // no knot, knots not increasing in s by more than 1 mm
   kDepthOutsideBox,         // a depth knot outside [z_min, z_max]
   kClimbAboveBox,           // path pitch above theta_max or pitch rate above its limit
   kBadHelix,                // validate(HelixParams) refused the helix

@@ -324,6 +324,11 @@ TEST_CASE("path: a route the fleet cannot fly is refused with its reason") {
   bad = r;
   bad.depth.s[1] = R(0);
   REQUIRE(reason(bad) == PathStatus::kBadDepthProfile);
+  bad = r;  // two knots at one depth 1e-30 m apart: no slope, but 0 / (ds * ds) in the pitch rate
+  bad.depth.count = 2;
+  bad.depth.s[1] = R(1e-30);
+  bad.depth.z[1] = bad.depth.z[0];
+  REQUIRE(reason(bad) == PathStatus::kBadDepthProfile);
   // A refused route leaves the output untouched.
   REQUIRE(out.kind == PathKind::kRoute);
   ReferencePath keep = helix_path(helix_params_paper());
