@@ -83,6 +83,12 @@ void check_sample(const ReferencePath& p, const PathLimits& lim, double t) {
   const ReferenceSample s = reference_at(p, static_cast<real_t>(t));
   for (int c = 0; c < 5; ++c) {
     if (!std::isfinite(s.eta[c]) || !std::isfinite(s.eta_dot[c]) || !std::isfinite(s.eta_ddot[c])) {
+      std::fprintf(stderr, "t %g: eta %g %g %g %g %g, eta_dot %g %g %g %g %g\n", t, s.eta[0],
+                   s.eta[1], s.eta[2], s.eta[3], s.eta[4], s.eta_dot[0], s.eta_dot[1], s.eta_dot[2],
+                   s.eta_dot[3], s.eta_dot[4]);
+      const RoutePath& r = p.route;
+      std::fprintf(stderr, "route: %u segments, length %g, law %g %g %g, %u knots\n", r.count,
+                   r.length, r.law.cruise_speed, r.law.start_speed, r.law.ramp_time, r.depth.count);
       finding("an accepted path is not finite");
     }
   }

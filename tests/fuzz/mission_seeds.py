@@ -7,7 +7,8 @@ a byte takes its bytes most significant first), data from the front. The seeds a
 scenarios' missions cut into parts and delivered (in order, reversed with repeats and strays,
 two uploads interleaved) and the refusals of test_app_mission on the waypoint route (a corner
 sharper than 170 deg, a speed just above the box, a NaN waypoint, a bad CRC), plus one raw image
-for the image mode.
+for the image mode. The corpus also keeps the inputs of past findings as they were found (not
+written here): depth-knots-at-one-depth-1e-300-apart.
 
 Usage: tests/fuzz/mission_seeds.py [OUT_DIR]
 """
