@@ -101,7 +101,8 @@ Status validate(const ControllerConfig& c) {
       !(c.mpc.velocity_margin >= R(0) && c.mpc.velocity_margin <= R(0.5)) ||
       !(c.mpc.lyapunov_share > R(0) && c.mpc.lyapunov_share <= R(1)) ||
       !(c.mpc.force_share >= R(0) && c.mpc.force_share <= R(1)) ||
-      !(c.mpc.munk_share >= R(0) && c.mpc.munk_share <= R(1))) {
+      !(c.mpc.munk_share >= R(0) && c.mpc.munk_share <= R(1)) ||
+      !(c.mpc.coupling_radius >= R(0) && std::isfinite(c.mpc.coupling_radius))) {
     return Status::kInvalidArgument;
   }
   return Status::kOk;

@@ -99,6 +99,11 @@ struct MpcSettings {
   real_t munk_yaw_share = R(0.7);
   real_t munk_pitch_share = R(0.5);
   real_t brake_share = R(1);
+  // Formation coupling of the position layer, gated by the neighbour's own slot error e_j
+  // (from its broadcast: target_j - eta_ir = eta_j - eta_jr): a_ij is scaled by
+  // 1 / (1 + (|e_j| / coupling_radius)^2), so a neighbour still far from its slot does not hold
+  // this vehicle back, and near the slots the full Qij couples the fleet. 0 switches it off.
+  real_t coupling_radius = R(0.2);
 };
 
 // Scheme (b), conventional DLMPC [30]: gains of the backstepping law behind its contraction

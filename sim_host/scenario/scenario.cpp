@@ -311,6 +311,9 @@ Scenario load_scenario(const std::string& path) {
     if (t.has("brake_share")) {
       c.mpc.brake_share = static_cast<real_t>(t.in_range("brake_share", 0.0, 10.0));
     }
+    if (t.has("coupling_radius")) {
+      c.mpc.coupling_radius = static_cast<real_t>(t.in_range("coupling_radius", 0.0, 1e3));
+    }
     t.finish();
   }
   {

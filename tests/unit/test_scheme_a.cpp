@@ -16,6 +16,8 @@
 #include "firmware/control/mpc/neighbour_targets.hpp"
 #include "firmware/model/vehicle_params.hpp"
 #include "firmware/reference/helix.hpp"
+#include "sim_host/compare/in_box_limit.hpp"
+#include "sim_host/compare/metric_table.hpp"
 #include "sim_host/metrics/metrics.hpp"
 #include "sim_host/runner/sil_runner.hpp"
 #include "sim_host/scenario/scenario.hpp"
@@ -40,6 +42,18 @@ TrajectoryBroadcast broadcast(F eta, time_us stamp, time_us period) {
   b.period = period;
   for (int k = 0; k <= kN; ++k) b.eta[static_cast<std::size_t>(k)] = eta(stamp + period * k);
   return b;
+}
+
+// Per vehicle, own convergence time / own in-box limit (sim_host/scenarios/limits/).
+std::vector<double> limit_ratios(const sim::Scenario& s, const sim::Summary& sum,
+                                 const char* file) {
+  const std::vector<double> limit =
+      sim::vehicle_limits(s, sim::read_limit_file(sim::limit_file_for(scenario(file))));
+  std::vector<double> r;
+  for (std::size_t i = 0; i < limit.size() && i < sum.vehicle_convergence_time.size(); ++i) {
+    r.push_back(sum.vehicle_convergence_time[i] / limit[i]);
+  }
+  return r;
 }
 
 // Mean along-track error of vehicle i over t >= from: (p - p_ir) projected on the reference's
@@ -162,6 +176,36 @@ TEST_CASE(
   CHECK(sum.force_time_outside == 0);
   CHECK(sum.velocity_time_outside == 0);
   CHECK(sum.state_time_outside == 0);
+  // Against physics: the median over vehicles of own convergence time / own in-box limit.
+  const std::vector<double> ratio = limit_ratios(s, sum, "paper.toml");
+  REQUIRE(ratio.size() == 4);
+  for (double r : ratio) CHECK(r >= 1.0);  // a limit no controller can beat
+  CHECK(sim::median_ratio(ratio) <= 1.2);
+}
+
+TEST_CASE("scheme (a): the gated formation coupling lets the vehicles near their slots go") {
+  // Paper scenario: AUV 4 starts 4.8 s from its slot (in-box limit) and listens to AUV 3, which
+  // needs 8 s. With the full coupling (Qij = Q1 on the positions) AUV 4 waits for AUV 3; gated
+  // by AUV 3's own slot error it converges on its own time, and the fleet is no slower.
+  auto run = [](real_t radius) {
+    sim::Scenario s = sim::load_scenario(scenario("paper.toml"));
+    s.scheme = "hierarchical_dlmpc";
+    s.duration = 60.0;
+    s.controller.mpc.coupling_radius = radius;
+    const sim::Summary sum = sim::summarize(sim::run_sil(s));
+    return std::make_pair(sum, limit_ratios(s, sum, "paper.toml"));
+  };
+  REQUIRE(MpcSettings{}.coupling_radius > R(0));
+  const auto [gated, gated_ratio] = run(MpcSettings{}.coupling_radius);
+  const auto [full, full_ratio] = run(R(0));
+  INFO(sim::format_summary(gated, "gated coupling") << sim::format_summary(full, "full coupling"));
+  REQUIRE(gated_ratio.size() == 4);
+  REQUIRE(full_ratio.size() == 4);
+  CHECK(full_ratio[3] > 2.0);
+  CHECK(gated_ratio[3] <= 1.2);
+  CHECK(gated.convergence_time <= full.convergence_time);
+  CHECK(gated.velocity_time_outside == 0);
+  CHECK(gated.lyapunov_violations == 0);
 }
 
 TEST_CASE("scheme (a): the steady along-track offset does not grow with the disturbance") {

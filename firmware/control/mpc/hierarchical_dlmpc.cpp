@@ -97,6 +97,14 @@ ReferenceSample position_reference_and_boxes(const ControllerConfig& c, const Mo
   pp->neighbour_count =
       neighbour_targets<N>(c.neighbours, in.t, in.neighbour_plan, in.have_neighbour_plan,
                            &pp->weight, &pp->neighbour_target);
+  if (c.mpc.coupling_radius > R(0)) {
+    for (std::uint8_t j = 0; j < pp->neighbour_count; ++j) {
+      // The neighbour's slot error, target_j,0 - eta_ir,0 = eta_j - eta_jr (position part).
+      const Vec5 ej = pose_error(pp->neighbour_target[j][0], pp->eta_ref[0]);
+      const real_t d = ej.head<3>().norm() / c.mpc.coupling_radius;
+      pp->weight[j] /= R(1) + d * d;
+    }
+  }
   pd->x0 = in.eta;
   pd->r = c.weights.r1;
   // The velocity commands keep the velocity layer's margin inside the box (docs/solver.md,
