@@ -99,10 +99,11 @@ struct MpcSettings {
   real_t munk_yaw_share = R(0.7);
   real_t munk_pitch_share = R(0.5);
   real_t brake_share = R(1);
-  // Formation coupling of the position layer, gated by the neighbour's own slot error e_j
-  // (from its broadcast: target_j - eta_ir = eta_j - eta_jr): a_ij is scaled by
-  // 1 / (1 + (|e_j| / coupling_radius)^2), so a neighbour still far from its slot does not hold
-  // this vehicle back, and near the slots the full Qij couples the fleet. 0 switches it off.
+  // Formation coupling of the position layer, gated by the slot errors: a_ij is scaled by
+  // 1 / (1 + |e_j|^2 / (coupling_radius^2 + |e_i|^2)), e_j the neighbour's own slot error (from
+  // its broadcast: target_j - eta_ir = eta_j - eta_jr), e_i ours (positions). A vehicle near its
+  // slot is not held back by a neighbour still far from its own; near the slots, and for the
+  // vehicle that is behind, the full Qij couples the fleet. 0 switches the gate off.
   real_t coupling_radius = R(0.2);
 };
 

@@ -98,11 +98,16 @@ ReferenceSample position_reference_and_boxes(const ControllerConfig& c, const Mo
       neighbour_targets<N>(c.neighbours, in.t, in.neighbour_plan, in.have_neighbour_plan,
                            &pp->weight, &pp->neighbour_target);
   if (c.mpc.coupling_radius > R(0)) {
+    // Gated coupling (docs/solver.md): a neighbour whose slot error e_j is large against our
+    // own e_i (plus the radius) hardly pulls, so a vehicle near its slot does not wait for a
+    // far one, while a far vehicle and every vehicle near the slots keep the full Qij.
+    const Vec5 ei = pose_error(in.eta, pp->eta_ref[0]);
+    const real_t r2 = c.mpc.coupling_radius * c.mpc.coupling_radius;
+    const real_t own = r2 + ei.head<3>().squaredNorm();
     for (std::uint8_t j = 0; j < pp->neighbour_count; ++j) {
       // The neighbour's slot error, target_j,0 - eta_ir,0 = eta_j - eta_jr (position part).
       const Vec5 ej = pose_error(pp->neighbour_target[j][0], pp->eta_ref[0]);
-      const real_t d = ej.head<3>().norm() / c.mpc.coupling_radius;
-      pp->weight[j] /= R(1) + d * d;
+      pp->weight[j] /= R(1) + ej.head<3>().squaredNorm() / own;
     }
   }
   pd->x0 = in.eta;
