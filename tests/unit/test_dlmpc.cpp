@@ -574,6 +574,8 @@ TEST_CASE("hierarchical_dlmpc safeguards: optional, strict, and reach the config
 TEST_CASE("a numerical failure of a layer falls back to the bounded backstepping laws") {
   sim::Scenario s = sim::load_scenario(test::scenario_path("paper_dlmpc.toml"));
   ControllerConfig c = sim::controller_config(s, 0);
+  // Without the coupling gate: the gate gives an absurdly far neighbour a zero weight.
+  c.mpc.coupling_radius = R(0);
   FormationController fc;
   REQUIRE(fc.configure(c) == Status::kOk);
   NavSolution nav;
