@@ -19,6 +19,7 @@ Example (what ctest runs, see firmware/baremetal/CMakeLists.txt):
       --precision double --worst-budget 2600000 --ram-budget 98304 --flash-budget 262144
 """
 import argparse
+import bisect
 import os
 import re
 import subprocess
@@ -254,6 +255,27 @@ def su_name(field):
     return f"{os.path.basename(m.group(1))}:{m.group(2)} {m.group(3)[:60]}"
 
 
+def print_profile(path, syms, top):
+    """Instructions executed in steps per function (own code, inlined callees included), from
+    the plugin's per-block counts."""
+    funcs = sorted((v[0] & ~1, v[1], k) for k, v in syms.items() if v[1] > 0)
+    starts = [f[0] for f in funcs]
+    per = {}
+    total = 0
+    with open(path) as f:
+        for line in f:
+            addr, n = (int(x, 0) for x in line.split())
+            total += n
+            i = bisect.bisect_right(starts, addr) - 1
+            name = funcs[i][2] if i >= 0 and addr < funcs[i][0] + funcs[i][1] else "?"
+            per[name] = per.get(name, 0) + n
+    best = sorted(per.items(), key=lambda kv: -kv[1])[:top]
+    names = demangle([k for k, _n in best])
+    print(f"\nInstructions per function (all steps, {total:,}; own code with its inlined callees):")
+    for (_k, n), name in zip(best, names):
+        print(f"  {n:>12,} {100.0 * n / total:5.1f}%  {name[:110]}")
+
+
 def demangle(names):
     try:
         return run(["c++filt"], input="\n".join(names)).splitlines()
@@ -285,6 +307,8 @@ def main():
     ap.add_argument("--caps", action="store_true",
                     help="worst-case image (cold starts, solver at caps): worst budget only")
     ap.add_argument("--startup-steps", type=int, default=10)
+    ap.add_argument("--profile", type=int, default=0, metavar="N",
+                    help="also print the N functions that executed the most instructions")
     a = ap.parse_args()
     failures = []
     todo = []
@@ -299,6 +323,8 @@ def main():
     soft = sorted((v[0] & ~1, (v[0] & ~1) + v[1], k) for k, v in syms.items()
                   if SOFT_DP.match(k) and v[1] > 0)
     plugin_args += [f"soft={lo:#x}-{hi:#x}" for lo, hi, _ in soft[:64]]
+    if a.profile:
+        plugin_args.append(f"profile={a.out}.profile")
     cmd = [a.qemu, "-M", "mps2-an500", "-nographic", "-semihosting", "-monitor", "none",
            "-serial", "none", "-kernel", a.elf, "-plugin", a.plugin + "," + ",".join(plugin_args)]
     print("step_report: " + " ".join(cmd[:10]) + " -plugin <libauv_step_count.so,...>")
@@ -308,6 +334,8 @@ def main():
     if proc.returncode != 0:
         failures.append(f"the image exited with {proc.returncode}")
 
+    if a.profile:
+        print_profile(a.out + ".profile", syms, a.profile)
     rows = read_steps(a.out)
     if not rows:
         failures.append("no control step was counted")

@@ -1,7 +1,7 @@
 /* QEMU TCG plugin: guest instructions of every control step of the Cortex-M7 image, by class.
  *
  *   qemu-system-arm ... -plugin ./libauv_step_count.so,begin=0x<addr>,end=0x<addr>,out=<file>
- *                       [,soft=0x<lo>-0x<hi>]...
+ *                       [,soft=0x<lo>-0x<hi>]...[,profile=<file>]
  *
  * begin / end: entry addresses of auv_step_begin / auv_step_end (from nm). Every instruction
  * executed between an entry of begin and the next entry of end is one step's. soft: address
@@ -11,7 +11,10 @@
  * Counting is exact per translation block (inline adds at block entry, classes decided at
  * translation time from the Thumb-2 encoding); <file> gets one line per step. Classes:
  * integer ALU, multiply, divide, load/store, branch; VFP (coprocessor 10/11) register
- * transfers and loads/stores; VFP data processing by operation and precision. */
+ * transfers and loads/stores; VFP data processing by operation and precision.
+ *
+ * profile: also writes "<block address> <instructions executed in steps>" per translation
+ * block (step_report.py --profile sums them per function). */
 #include <inttypes.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -57,6 +60,30 @@ static FILE* g_out;
 #define MAX_SOFT 64
 static uint64_t g_soft_lo[MAX_SOFT], g_soft_hi[MAX_SOFT];
 static int g_soft_n;
+
+/* One translation block's executed instructions (profile=). */
+struct tb_profile {
+  uint64_t vaddr;
+  uint64_t insns;
+  uint64_t executed; /* in the steps that ended (auv_step_end) */
+  uint64_t pending;  /* since the last auv_step_begin, valid if gen == g_gen */
+  uint64_t gen;
+  struct tb_profile* next;
+};
+static struct tb_profile* g_profile;
+static FILE* g_profile_out;
+static uint64_t g_gen; /* counts auv_step_begin entries */
+
+static void on_profiled_tb(unsigned int vcpu, void* udata) {
+  (void)vcpu;
+  struct tb_profile* p = udata;
+  if (!g_in_step) return;
+  if (p->gen != g_gen) {
+    p->gen = g_gen;
+    p->pending = 0;
+  }
+  p->pending += p->insns;
+}
 
 static int vfp_dp_class(uint16_t hw1, uint16_t hw2) {
   const int dp = (hw2 >> 8) & 1;
@@ -132,6 +159,7 @@ static void on_begin(unsigned int vcpu, void* udata) {
   (void)udata;
   memcpy(g_at_begin, g_count, sizeof g_count);
   g_in_step = 1;
+  ++g_gen;
 }
 
 static void on_end(unsigned int vcpu, void* udata) {
@@ -139,6 +167,10 @@ static void on_end(unsigned int vcpu, void* udata) {
   (void)udata;
   if (!g_in_step) return;
   g_in_step = 0;
+  for (struct tb_profile* p = g_profile; p != NULL; p = p->next) {
+    if (p->gen == g_gen) p->executed += p->pending;
+    p->pending = 0;
+  }
   if (g_out == NULL) return;
   fprintf(g_out, "%" PRIu64, g_steps++);
   for (int c = 0; c < C_COUNT; ++c) fprintf(g_out, " %" PRIu64, g_count[c] - g_at_begin[c]);
@@ -167,6 +199,16 @@ static void on_tb(qemu_plugin_id_t id, struct qemu_plugin_tb* tb) {
     if (n[c] != 0)
       qemu_plugin_register_vcpu_tb_exec_inline(tb, QEMU_PLUGIN_INLINE_ADD_U64, &g_count[c], n[c]);
   }
+  if (g_profile_out != NULL && count > 0) {
+    struct tb_profile* p = calloc(1, sizeof *p);
+    if (p == NULL) return;
+    struct qemu_plugin_insn* first = qemu_plugin_tb_get_insn(tb, 0);
+    p->vaddr = qemu_plugin_insn_vaddr(first);
+    p->insns = n[C_TOTAL];
+    p->next = g_profile;
+    g_profile = p;
+    qemu_plugin_register_vcpu_insn_exec_cb(first, on_profiled_tb, QEMU_PLUGIN_CB_NO_REGS, p);
+  }
 }
 
 static void on_plugin_exit(qemu_plugin_id_t id, void* udata) {
@@ -174,6 +216,12 @@ static void on_plugin_exit(qemu_plugin_id_t id, void* udata) {
   (void)udata;
   if (g_out != NULL) fclose(g_out);
   g_out = NULL;
+  for (struct tb_profile* p = g_profile; p != NULL; p = p->next) {
+    if (g_profile_out != NULL && p->executed != 0)
+      fprintf(g_profile_out, "0x%" PRIx64 " %" PRIu64 "\n", p->vaddr, p->executed);
+  }
+  if (g_profile_out != NULL) fclose(g_profile_out);
+  g_profile_out = NULL;
 }
 
 QEMU_PLUGIN_EXPORT int qemu_plugin_install(qemu_plugin_id_t id, const qemu_info_t* info, int argc,
@@ -197,8 +245,16 @@ QEMU_PLUGIN_EXPORT int qemu_plugin_install(qemu_plugin_id_t id, const qemu_info_
       }
       g_soft_hi[g_soft_n] = strtoull(dash + 1, NULL, 0);
       ++g_soft_n;
+    } else if (strncmp(a, "profile=", 8) == 0) {
+      g_profile_out = fopen(a + 8, "w");
+      if (g_profile_out == NULL) {
+        fprintf(stderr, "step_count_plugin: cannot write %s\n", a + 8);
+        return -1;
+      }
     } else {
-      fprintf(stderr, "step_count_plugin: unknown argument '%s' (begin=, end=, out=, soft=)\n", a);
+      fprintf(stderr,
+              "step_count_plugin: unknown argument '%s' (begin=, end=, out=, soft=, profile=)\n",
+              a);
       return -1;
     }
   }
