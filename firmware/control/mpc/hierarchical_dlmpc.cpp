@@ -346,8 +346,7 @@ Status HierarchicalDlmpc<N>::step(const ControllerConfig& c, const Model& model,
   const PositionTerms pt = position_lyapunov(c, in, r0, pos_problem_.eta_ref[0], &pos_data_);
   if (pos_sol_.valid) PositionSolver::shift(&pos_sol_);
   pos_warm_ = pos_sol_;
-  out->position =
-      PositionSolver::solve(pos_problem_, pos_data_, c.mpc.position, &pos_ws_, &pos_sol_);
+  out->position = PositionSolver::solve(pos_problem_, pos_data_, c.mpc.position, &ws_, &pos_sol_);
   if (out->position.status == SolverStatus::kNumericalFailure) {
     pos_sol_.valid = false;
     vel_sol_.valid = false;
@@ -368,9 +367,9 @@ Status HierarchicalDlmpc<N>::step(const ControllerConfig& c, const Model& model,
   const VelocityTerms vt = velocity_lyapunov<N>(c, model, in, plan, h, &vel_data_);
   if (vel_sol_.valid) VelocitySolver::shift(&vel_sol_);
   vel_warm_ = vel_sol_;
-  out->velocity = VelocitySolver::solve(vel_problem_, vel_data_,
-                                        velocity_settings(c.mpc, out->position.qp_iterations),
-                                        &vel_ws_, &vel_sol_);
+  out->velocity =
+      VelocitySolver::solve(vel_problem_, vel_data_,
+                            velocity_settings(c.mpc, out->position.qp_iterations), &ws_, &vel_sol_);
   if (out->velocity.status == SolverStatus::kNumericalFailure) {
     vel_sol_.valid = false;
     have_vel_prediction_ = false;

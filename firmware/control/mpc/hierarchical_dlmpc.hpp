@@ -70,14 +70,18 @@ class HierarchicalDlmpc {
   const OcpSolution<Dims>& velocity_warm_start() const { return vel_warm_; }
 
  private:
+  // One solver workspace for both layers: the layers solve one after the other and a solve
+  // depends on nothing a previous solve left in it (its arrays are written before they are
+  // read, the kept factors are invalidated by each new linearisation, and the state-face flags
+  // it finds are only compared with before its first factorisation, which is a full one), so
+  // the results are those of two workspaces, in half the memory.
+  OcpWorkspace<Dims> ws_{};
   PositionProblem pos_problem_{};
   OcpData<Dims> pos_data_{};
-  OcpWorkspace<Dims> pos_ws_{};
   OcpSolution<Dims> pos_sol_{};
   OcpSolution<Dims> pos_warm_{};
   VelocityProblem vel_problem_{};
   OcpData<Dims> vel_data_{};
-  OcpWorkspace<Dims> vel_ws_{};
   OcpSolution<Dims> vel_sol_{};
   OcpSolution<Dims> vel_warm_{};
   // The velocity layer's last one-step prediction nu_1 (valid when its tau_0 was applied): the
