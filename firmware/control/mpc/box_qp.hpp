@@ -15,6 +15,7 @@
 #include "firmware/control/mpc/ocp_types.hpp"
 #include "firmware/control/mpc/solver_settings.hpp"
 #include "firmware/control/mpc/state_box_lagrangian.hpp"
+#include "firmware/control/mpc/unit_columns.hpp"
 
 namespace auv {
 
@@ -65,7 +66,10 @@ class ProjectedNewtonBoxQp {
   static void gradient(const OcpData<D>& d, const OcpWorkspace<D>& w, real_t lambda,
                        const UTraj& du, UTraj* g, XTraj* dx) {
     (*dx)[0].setZero();
-    for (int k = 0; k < N; ++k) (*dx)[k + 1].noalias() = w.A[k] * (*dx)[k] + w.B[k] * du[k];
+    for (int k = 0; k < N; ++k) {
+      (*dx)[k + 1] = a_times<NX>(w.A[k], w.a_unit[k], (*dx)[k]);
+      (*dx)[k + 1].noalias() += w.B[k] * du[k];
+    }
     X costate = w.qd_t[N].cwiseProduct((*dx)[N]) + w.qg_t[N] +
                 StateBox::model_derivative(d, w, N, (*dx)[N]);
     for (int k = N - 1; k >= 0; --k) {
@@ -76,7 +80,7 @@ class ProjectedNewtonBoxQp {
       } else {
         X prev = w.qd_t[k].cwiseProduct((*dx)[k]) + w.qg_t[k] +
                  StateBox::model_derivative(d, w, k, (*dx)[k]);
-        prev.noalias() += w.A[k].transpose() * costate;
+        add_at_times<NX, 1>(w.A[k], w.a_unit[k], costate, &prev);
         costate = prev;
       }
     }
@@ -90,8 +94,8 @@ class ProjectedNewtonBoxQp {
     for (int k = 0; k < N; ++k) {
       v += du[k].dot((d.r + U::Constant(R(0.5) * w.damping)).cwiseProduct(du[k])) +
            w.rg[k].dot(du[k]);
-      X next;
-      next.noalias() = w.A[k] * dx + w.B[k] * du[k];
+      X next = a_times<NX>(w.A[k], w.a_unit[k], dx);
+      next.noalias() += w.B[k] * du[k];
       dx = next;
       v += R(0.5) * dx.dot(w.qd_t[k + 1].cwiseProduct(dx)) + w.qg_t[k + 1].dot(dx);
       v += StateBox::model_value(d, w, k + 1, dx);

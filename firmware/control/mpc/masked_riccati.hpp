@@ -19,6 +19,8 @@
 #include "firmware/control/mpc/ocp_bounds.hpp"
 #include "firmware/control/mpc/ocp_types.hpp"
 #include "firmware/control/mpc/small_cholesky.hpp"
+#include "firmware/control/mpc/small_products.hpp"
+#include "firmware/control/mpc/unit_columns.hpp"
 
 namespace auv {
 
@@ -67,8 +69,8 @@ class MaskedRiccati {
     X ds = X::Zero();
     for (int k = 0; k < N; ++k) {
       if (k > 0) w->w_lambda[k].noalias() = w->K[k] * ds;
-      X ns;
-      ns.noalias() = w->A[k] * ds + w->B[k] * w->w_lambda[k];
+      X ns = a_times<NX>(w->A[k], w->a_unit[k], ds);
+      ns.noalias() += w->B[k] * w->w_lambda[k];
       ds = ns;
     }
   }
@@ -104,11 +106,11 @@ class MaskedRiccati {
     const MXX& A = w->A[k];
     const typename D::MXU& B = w->B[k];
     MUX btp;
-    btp.noalias() = B.transpose() * P;
+    tmul<NU, NX, NX>(B, P, &btp);
     MUU& huu = st->huu;
     huu = hu.asDiagonal();
-    huu.noalias() += btp * B;
-    st->hux.noalias() = btp * A;
+    mul_add<NU, NX, NU>(btp, B, &huu);
+    times_a<NU, NX>(btp, A, w->a_unit[k], &st->hux);
     U& h = st->h;
     h = w->rg[k];
     h.noalias() += B.transpose() * p;
@@ -167,12 +169,13 @@ class MaskedRiccati {
     const MXX& A = w.A[k];
     const MUX& K = w.K[k];
     const U& kf = w.kff[k];
+    const std::uint16_t unit = w.a_unit[k];
     MXX pa;
-    pa.noalias() = *P * A;
+    times_a<NX, NX>(*P, A, unit, &pa);
     MXX pn = w.qd[k].asDiagonal();
-    pn.noalias() += A.transpose() * pa;
+    add_at_times<NX, NX>(A, unit, pa, &pn);
     X pv = w.qg[k];
-    pv.noalias() += A.transpose() * *p;
+    add_at_times<NX, 1>(A, unit, *p, &pv);
     pv.noalias() += st.hux.transpose() * kf;
     bool any_fixed = false;
     for (int i = 0; i < NU; ++i) any_fixed = any_fixed || w.fixed[k][i];
@@ -187,7 +190,7 @@ class MaskedRiccati {
       t.noalias() += st.huu * kf;
       pv.noalias() += K.transpose() * t;
     } else {
-      pn.noalias() += st.hux.transpose() * K;
+      small_product<true, true, NX, NU, NX>(st.hux, K, &pn);
     }
     *P = R(0.5) * (pn + pn.transpose());
     *p = pv;
@@ -199,8 +202,8 @@ class MaskedRiccati {
     for (int k = 0; k < N; ++k) {
       w->du_newton[k] = w->kff[k];
       w->du_newton[k].noalias() += w->K[k] * dx;
-      X nx;
-      nx.noalias() = w->A[k] * dx + w->B[k] * w->du_newton[k];
+      X nx = a_times<NX>(w->A[k], w->a_unit[k], dx);
+      nx.noalias() += w->B[k] * w->du_newton[k];
       dx = nx;
     }
     for (int k = 0; k < N; ++k) {

@@ -90,6 +90,9 @@ template <class D>
 struct OcpWorkspace {
   std::array<typename D::MXX, D::N> A;
   std::array<typename D::MXU, D::N> B;
+  // Exact unit columns of A[k] (unit_columns.hpp), set with each linearisation
+  // (single_shooting.hpp); 0 (dense) is always correct.
+  std::array<std::uint16_t, D::N> a_unit{};
   std::array<typename D::MUX, D::N> K;       // Riccati feedback of the current face
   std::array<typename D::U, D::N> kff;       // Riccati feed-forward of the current face
   std::array<typename D::X, D::N + 1> qd_t;  // tracking-cost Hessian diagonal at x_k

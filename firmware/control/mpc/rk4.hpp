@@ -12,6 +12,7 @@
 
 #include <Eigen/Core>
 
+#include "firmware/control/mpc/small_products.hpp"
 #include "firmware/core/config.hpp"
 
 namespace auv {
@@ -20,10 +21,15 @@ namespace auv {
 template <int... Cols, class MX, class M>
 void fx_times(const MX& fx, const M& m, M* out) {
   if constexpr (sizeof...(Cols) == 0) {
-    out->noalias() = fx * m;
+    mul(fx, m, out);
   } else {
-    out->setZero();
-    ((out->noalias() += fx.col(Cols) * m.row(Cols)), ...);
+    for (int j = 0; j < M::ColsAtCompileTime; ++j) {
+      for (int i = 0; i < M::RowsAtCompileTime; ++i) {
+        real_t s = 0;
+        ((s += fx(i, Cols) * m(Cols, j)), ...);
+        (*out)(i, j) = s;
+      }
+    }
   }
 }
 

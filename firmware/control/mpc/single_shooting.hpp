@@ -11,6 +11,7 @@
 #include "firmware/control/mpc/ocp_types.hpp"
 #include "firmware/control/mpc/solver_settings.hpp"
 #include "firmware/control/mpc/state_box_lagrangian.hpp"
+#include "firmware/control/mpc/unit_columns.hpp"
 
 namespace auv {
 
@@ -43,11 +44,15 @@ class SingleShooting {
     return std::isfinite(*merit) && all_finite_vec<NX>((*x)[N]);
   }
 
-  // Gauss-Newton model of the cost at (u, x); the state-box terms use the multipliers and the
-  // linearisation point the workspace points to (w->y, w->xbar).
+  // Gauss-Newton model of the cost at (u, x) with the Jacobians w->A, w->B of its rollout (and
+  // the unit columns of A); the state-box terms use the multipliers and the linearisation
+  // point the workspace points to (w->y, w->xbar).
   static void linearise_cost(const Problem& problem, const OcpData<D>& d, const UTraj& u,
                              const XTraj& x, OcpWorkspace<D>* w) {
-    for (int k = 0; k < N; ++k) w->rg[k] = R(2) * d.r.cwiseProduct(u[k] - d.u_ref[k]);
+    for (int k = 0; k < N; ++k) {
+      w->rg[k] = R(2) * d.r.cwiseProduct(u[k] - d.u_ref[k]);
+      w->a_unit[k] = unit_columns<NX>(w->A[k]);
+    }
     for (int k = 0; k <= N; ++k) {
       w->qg_t[k].setZero();
       w->qd_t[k].setZero();

@@ -1,0 +1,74 @@
+// Products with a state Jacobian A some of whose columns are exact unit columns (A e_j = e_j),
+// for the Riccati sweep and the QP gradient (masked_riccati.hpp, box_qp.hpp). The position
+// layer's A is the identity except in the columns of theta and psi (the kinematics depend on
+// the angles only, and rk4.hpp keeps the other columns exact), so M A, A' M, A x and A' x
+// need 2 dense columns instead of 5. The mask is read off A itself by exact comparison, so
+// a problem gets whatever saving its Jacobian allows and a dense A (mask 0) takes the dense
+// path; for a unit column the product is a copy, which equals the dense sum exactly (the
+// other terms are multiples of exact zeros).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+
+#include "firmware/core/config.hpp"
+
+namespace auv {
+
+// Bit j set: column j of a is the j-th unit vector, exactly.
+template <int n>
+std::uint16_t unit_columns(const Eigen::Matrix<real_t, n, n>& a) {
+  static_assert(n <= 16, "the mask has 16 bits");
+  std::uint16_t mask = 0;
+  for (int j = 0; j < n; ++j) {
+    bool unit = true;
+    for (int i = 0; i < n; ++i) unit = unit && a(i, j) == (i == j ? R(1) : R(0));
+    if (unit) mask = static_cast<std::uint16_t>(mask | (1u << j));
+  }
+  return mask;
+}
+
+inline bool is_unit(std::uint16_t mask, int j) { return ((mask >> j) & 1u) != 0; }
+
+// *out = m a.
+template <int r, int n>
+void times_a(const Eigen::Matrix<real_t, r, n>& m, const Eigen::Matrix<real_t, n, n>& a,
+             std::uint16_t unit, Eigen::Matrix<real_t, r, n>* out) {
+  for (int j = 0; j < n; ++j) {
+    if (is_unit(unit, j)) {
+      out->col(j) = m.col(j);
+    } else {
+      out->col(j).noalias() = m * a.col(j);
+    }
+  }
+}
+
+// *out += a' m.
+template <int n, int c>
+void add_at_times(const Eigen::Matrix<real_t, n, n>& a, std::uint16_t unit,
+                  const Eigen::Matrix<real_t, n, c>& m, Eigen::Matrix<real_t, n, c>* out) {
+  for (int j = 0; j < n; ++j) {
+    if (is_unit(unit, j)) {
+      out->row(j) += m.row(j);
+    } else {
+      out->row(j).noalias() += a.col(j).transpose() * m;
+    }
+  }
+}
+
+// a x.
+template <int n>
+Eigen::Matrix<real_t, n, 1> a_times(const Eigen::Matrix<real_t, n, n>& a, std::uint16_t unit,
+                                    const Eigen::Matrix<real_t, n, 1>& x) {
+  Eigen::Matrix<real_t, n, 1> y = Eigen::Matrix<real_t, n, 1>::Zero();
+  for (int j = 0; j < n; ++j) {
+    if (is_unit(unit, j)) {
+      y[j] += x[j];
+    } else {
+      y.noalias() += a.col(j) * x[j];
+    }
+  }
+  return y;
+}
+
+}  // namespace auv
