@@ -12,23 +12,26 @@
 
 #include <Eigen/Core>
 
-#include "firmware/control/mpc/small_products.hpp"
 #include "firmware/core/config.hpp"
 
 namespace auv {
 
-// fx * m, using only the columns of fx listed in Cols (all if empty).
+// The Jacobian of a later stage, *out = base + h fx m (base: fx or fu, m: the previous
+// stage's Jacobian), using only the columns of fx listed in Cols (all if empty).
 template <int... Cols, class MX, class M>
-void fx_times(const MX& fx, const M& m, M* out) {
-  if constexpr (sizeof...(Cols) == 0) {
-    mul(fx, m, out);
-  } else {
-    for (int j = 0; j < M::ColsAtCompileTime; ++j) {
-      for (int i = 0; i < M::RowsAtCompileTime; ++i) {
-        real_t s = 0;
-        ((s += fx(i, Cols) * m(Cols, j)), ...);
-        (*out)(i, j) = s;
+void stage_jacobian(const MX& fx, const M& base, const M& m, real_t h, M* out) {
+  constexpr int n = MX::RowsAtCompileTime;
+  for (int j = 0; j < M::ColsAtCompileTime; ++j) {
+    real_t mj[n];
+    for (int l = 0; l < n; ++l) mj[l] = m(l, j);
+    for (int i = 0; i < n; ++i) {
+      real_t s = 0;
+      if constexpr (sizeof...(Cols) == 0) {
+        for (int l = 0; l < n; ++l) s += fx(i, l) * mj[l];
+      } else {
+        ((s += fx(i, Cols) * mj[Cols]), ...);
       }
+      (*out)(i, j) = base(i, j) + h * s;
     }
   }
 }
@@ -46,8 +49,6 @@ bool rk4_step(const F& f, const Eigen::Matrix<real_t, NX, 1>& x,
   MXU fu;
   MXX a1, a2, a3, a4;  // dk_i/dx
   MXU b1, b2, b3, b4;  // dk_i/du
-  MXX ta;
-  MXU tb;
   const real_t h2 = R(0.5) * h;
 
   if (!f(x, u, &k1, jac ? &fx : nullptr, jac ? &fu : nullptr)) return false;
@@ -58,26 +59,20 @@ bool rk4_step(const F& f, const Eigen::Matrix<real_t, NX, 1>& x,
   X xs = x + h2 * k1;
   if (!f(xs, u, &k2, jac ? &fx : nullptr, jac ? &fu : nullptr)) return false;
   if (jac) {
-    fx_times<FxCols...>(fx, a1, &ta);
-    fx_times<FxCols...>(fx, b1, &tb);
-    a2 = fx + h2 * ta;
-    b2 = fu + h2 * tb;
+    stage_jacobian<FxCols...>(fx, fx, a1, h2, &a2);
+    stage_jacobian<FxCols...>(fx, fu, b1, h2, &b2);
   }
   xs = x + h2 * k2;
   if (!f(xs, u, &k3, jac ? &fx : nullptr, jac ? &fu : nullptr)) return false;
   if (jac) {
-    fx_times<FxCols...>(fx, a2, &ta);
-    fx_times<FxCols...>(fx, b2, &tb);
-    a3 = fx + h2 * ta;
-    b3 = fu + h2 * tb;
+    stage_jacobian<FxCols...>(fx, fx, a2, h2, &a3);
+    stage_jacobian<FxCols...>(fx, fu, b2, h2, &b3);
   }
   xs = x + h * k3;
   if (!f(xs, u, &k4, jac ? &fx : nullptr, jac ? &fu : nullptr)) return false;
   if (jac) {
-    fx_times<FxCols...>(fx, a3, &ta);
-    fx_times<FxCols...>(fx, b3, &tb);
-    a4 = fx + h * ta;
-    b4 = fu + h * tb;
+    stage_jacobian<FxCols...>(fx, fx, a3, h, &a4);
+    stage_jacobian<FxCols...>(fx, fu, b3, h, &b4);
   }
   const real_t h6 = h / R(6);
   *xn = x + h6 * (k1 + R(2) * k2 + R(2) * k3 + k4);

@@ -28,7 +28,9 @@ std::uint16_t unit_columns(const Eigen::Matrix<real_t, n, n>& a) {
   return mask;
 }
 
-inline bool is_unit(std::uint16_t mask, int j) { return ((mask >> j) & 1u) != 0; }
+inline bool is_unit(std::uint16_t mask, int j) {
+  return ((mask >> j) & 1u) != 0;
+}
 
 // *out = m a.
 template <int r, int n>
@@ -37,8 +39,14 @@ void times_a(const Eigen::Matrix<real_t, r, n>& m, const Eigen::Matrix<real_t, n
   for (int j = 0; j < n; ++j) {
     if (is_unit(unit, j)) {
       out->col(j) = m.col(j);
-    } else {
-      out->col(j).noalias() = m * a.col(j);
+      continue;
+    }
+    real_t aj[n];
+    for (int l = 0; l < n; ++l) aj[l] = a(l, j);
+    for (int i = 0; i < r; ++i) {
+      real_t s = 0;
+      for (int l = 0; l < n; ++l) s += m(i, l) * aj[l];
+      (*out)(i, j) = s;
     }
   }
 }
@@ -50,8 +58,14 @@ void add_at_times(const Eigen::Matrix<real_t, n, n>& a, std::uint16_t unit,
   for (int j = 0; j < n; ++j) {
     if (is_unit(unit, j)) {
       out->row(j) += m.row(j);
-    } else {
-      out->row(j).noalias() += a.col(j).transpose() * m;
+      continue;
+    }
+    real_t aj[n];
+    for (int l = 0; l < n; ++l) aj[l] = a(l, j);
+    for (int i = 0; i < c; ++i) {
+      real_t s = (*out)(j, i);
+      for (int l = 0; l < n; ++l) s += aj[l] * m(l, i);
+      (*out)(j, i) = s;
     }
   }
 }
