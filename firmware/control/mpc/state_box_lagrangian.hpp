@@ -182,17 +182,19 @@ class StateBoxLagrangian {
 
   // Derivative of the terms of stage k at xbar_k + dx_k (exact, whatever the face).
   static X model_derivative(const OcpData<D>& d, const OcpWorkspace<D>& w, int k, const X& dx) {
-    X g = X::Zero();
+    X g;
     const X& xb = (*w.xbar)[k];
     for (int i = 0; i < NX; ++i) {
+      real_t gi = 0;  // a scalar per component: no zero fill of the whole vector first
       if (bounded_above(state_hi(d, k)[i])) {
         const real_t t = (*w.y).hi[k - 1][i] + w.rho * (xb[i] + dx[i] - state_hi(d, k)[i]);
-        if (t > R(0)) g[i] += t;
+        if (t > R(0)) gi += t;
       }
       if (bounded_below(state_lo(d, k)[i])) {
         const real_t t = (*w.y).lo[k - 1][i] + w.rho * (state_lo(d, k)[i] - xb[i] - dx[i]);
-        if (t > R(0)) g[i] -= t;
+        if (t > R(0)) gi -= t;
       }
+      g[i] = gi;
     }
     return g;
   }

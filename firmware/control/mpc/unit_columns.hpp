@@ -74,13 +74,13 @@ void add_at_times(const Eigen::Matrix<real_t, n, n>& a, std::uint16_t unit,
 template <int n>
 Eigen::Matrix<real_t, n, 1> a_times(const Eigen::Matrix<real_t, n, n>& a, std::uint16_t unit,
                                     const Eigen::Matrix<real_t, n, 1>& x) {
-  Eigen::Matrix<real_t, n, 1> y = Eigen::Matrix<real_t, n, 1>::Zero();
-  for (int j = 0; j < n; ++j) {
-    if (is_unit(unit, j)) {
-      y[j] += x[j];
-    } else {
-      y.noalias() += a.col(j) * x[j];
+  Eigen::Matrix<real_t, n, 1> y;
+  for (int i = 0; i < n; ++i) {
+    real_t s = is_unit(unit, i) ? x[i] : R(0);
+    for (int j = 0; j < n; ++j) {
+      if (!is_unit(unit, j)) s += a(i, j) * x[j];
     }
+    y[i] = s;
   }
   return y;
 }
