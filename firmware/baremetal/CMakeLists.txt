@@ -79,9 +79,15 @@ set(AUV_RAM_ENFORCE "--enforce-ram" CACHE STRING
 # codec checks ranges and carries integers without doubles), enforced by default.
 set(AUV_FLOAT_CLEAN_ENFORCE "--enforce-float-clean" CACHE STRING
   "--enforce-float-clean: fail a float build with double arithmetic in a step (empty: report only)")
-# The instruction budgets are not met yet (docs/targets.md): reported, not enforced; pass
-# --enforce-steps to enforce them.
+# The other instruction budgets are not met yet (docs/targets.md): reported, not enforced;
+# pass --enforce-steps to enforce them.
 set(AUV_STEP_ENFORCE "" CACHE STRING "Set to --enforce-steps to fail the target tests on the instruction budgets")
+# Met by the double build on the paper replay (docs/targets.md): enforced there by default.
+if(AUV_REAL_FLOAT)
+  set(AUV_REPLAY_STEP_ENFORCE ${AUV_STEP_ENFORCE})
+else()
+  set(AUV_REPLAY_STEP_ENFORCE --enforce-steps)
+endif()
 
 find_program(AUV_QEMU_ARM qemu-system-arm)
 find_program(AUV_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
@@ -91,7 +97,8 @@ if(AUV_QEMU_ARM AND AUV_PYTHON3 AND AUV_HOST_CC AND AUV_ARM_OBJDUMP)
   foreach(variant auv_baremetal auv_baremetal_caps)
     if(variant STREQUAL auv_baremetal)
       set(test_name baremetal_replay_qemu_mps2_an500)
-      set(extra ${AUV_BUDGET_ARGS} ${AUV_RAM_ENFORCE} ${AUV_FLOAT_CLEAN_ENFORCE} ${AUV_STEP_ENFORCE})
+      set(extra ${AUV_BUDGET_ARGS} ${AUV_RAM_ENFORCE} ${AUV_FLOAT_CLEAN_ENFORCE}
+                ${AUV_REPLAY_STEP_ENFORCE})
     else()
       set(test_name baremetal_solver_caps_qemu_mps2_an500)
       set(extra --caps ${AUV_FLOAT_CLEAN_ENFORCE} ${AUV_STEP_ENFORCE})
