@@ -137,6 +137,7 @@ class GaussNewtonSqp {
     real_t damping_start = 0;
     real_t step_tol = 0;
     real_t last_step = 0;
+    real_t stat = -1;  // projected stationarity of the current iterate, < 0 until computed
     bool relaxed = false;
     bool last_qp_exact = false;
     bool converged = false;
@@ -156,6 +157,7 @@ class GaussNewtonSqp {
   // the line search and the move to the accepted point.
   static Outcome iterate(const Problem& problem, const OcpData<D>& d, const SolverSettings& s,
                          OcpWorkspace<D>* w, OcpSolution<D>* sol, Progress* pr) {
+    pr->stat = -1;  // the QP changes lambda
     for (int k = 0; k < N; ++k) {
       w->dlo[k] = input_lo(d, k) - sol->u[k];
       w->dhi[k] = input_hi(d, k) - sol->u[k];
@@ -170,13 +172,16 @@ class GaussNewtonSqp {
     pr->relaxed = qp_relaxed;
     real_t step = 0;
     for (int k = 0; k < N; ++k) step = std::fmax(step, w->du[k].cwiseAbs().maxCoeff());
-    if (exact && step <= pr->step_tol) {
+    // A short step is not enough where the cost is flat (a step of 1e-5 of the box with
+    // curvature 0.05 leaves a gradient 1e2 above kkt_tol): it also has to be stationary.
+    if (exact && step <= pr->step_tol && stationary(d, s, *sol, w, pr)) {
       pr->last_step = step;
       // Stationary for these multipliers: converged if they are consistent with the states
       // (primal-dual residual), else a first-order multiplier update and another iteration.
       if (StateBox::update_multipliers(d, s, sol->x, &sol->y) <= s.state_tol) {
         return Outcome::kConverged;
       }
+      pr->stat = -1;
       pr->merit = pr->cost + StateBox::value(d, s, sol->y, sol->x);
       Shooting::linearise_cost(problem, d, sol->u, sol->x, w);
       return Outcome::kContinue;
@@ -186,6 +191,7 @@ class GaussNewtonSqp {
     // No decrease along a descent direction: rounding floor reached.
     if (!(alpha > R(0))) return Outcome::kStop;
     sol->u = w->u_trial;
+    pr->stat = -1;
     if (alpha == R(1)) {
       sol->x = w->x_trial;
       w->A = w->A_trial;
@@ -206,10 +212,23 @@ class GaussNewtonSqp {
     } else {
       w->damping = w->damping > R(1e-6) * pr->damping_start ? R(0.25) * w->damping : R(0);
     }
-    if (exact && alpha == R(1) && pr->last_step <= pr->step_tol && resid <= s.state_tol) {
+    if (exact && alpha == R(1) && pr->last_step <= pr->step_tol && resid <= s.state_tol &&
+        stationary(d, s, *sol, w, pr)) {
       return Outcome::kConverged;
     }
     return Outcome::kContinue;
+  }
+
+  // Projected Lagrangian gradient of the current iterate within kkt_tol (1 + |merit|) /
+  // min|u_hi|; the value is kept in pr->stat for finish().
+  static bool stationary(const OcpData<D>& d, const SolverSettings& s, const OcpSolution<D>& sol,
+                         OcpWorkspace<D>* w, Progress* pr) {
+    pr->stat = projected_stationarity(d, sol, pr->lambda, pr->relaxed, w);
+    return pr->stat <= s.kkt_tol * gradient_scale(d, *pr);
+  }
+
+  static real_t gradient_scale(const OcpData<D>& d, const Progress& pr) {
+    return (R(1) + std::fabs(pr.merit)) / d.u_hi.cwiseAbs().minCoeff();
   }
 
   // Backtracking (Armijo) on the exact-penalty merit along u + alpha du; the accepted trial in
@@ -247,15 +266,16 @@ class GaussNewtonSqp {
   // KKT test of the last iterate, the safeguard projection of u_0, and the statistics.
   static void finish(const Problem& problem, const OcpData<D>& d, const SolverSettings& s,
                      OcpWorkspace<D>* w, OcpSolution<D>* sol, Progress* pr, SolverStats* st) {
-    const real_t stat = projected_stationarity(d, *sol, pr->lambda, pr->relaxed, w);
+    const real_t stat =
+        pr->stat >= R(0) ? pr->stat : projected_stationarity(d, *sol, pr->lambda, pr->relaxed, w);
     st->kkt_stationarity = stat;
     const real_t resid = StateBox::residual(d, s, sol->x, sol->y);
     // Near the optimum the merit's decrease can fall below rounding before the step does
     // (the line search then stops the loop). If the last QP was solved exactly, the projected
     // Lagrangian gradient is at its tolerance and the multipliers are consistent, that iterate
     // is a KKT point.
-    const real_t gscale = (R(1) + std::fabs(pr->merit)) / d.u_hi.cwiseAbs().minCoeff();
-    if (!pr->converged && pr->last_qp_exact && stat <= s.kkt_tol * gscale && resid <= s.state_tol) {
+    if (!pr->converged && pr->last_qp_exact && stat <= s.kkt_tol * gradient_scale(d, *pr) &&
+        resid <= s.state_tol) {
       pr->converged = true;
     }
     // Safeguard: the first input satisfies box and halfspace exactly, whenever we stopped.

@@ -39,10 +39,10 @@ struct SolverSettings {
   std::uint16_t max_sqp_iterations = 2;  // outer cap: Gauss-Newton linearisations per solve
   std::uint16_t max_qp_iterations = 24;  // inner cap: Riccati factorisations per QP
   std::uint8_t max_line_search = 10;     // backtracking halvings (SQP merit and QP arc)
-  // Converged when the SQP step is below step_tol (inf-norm, in input units) after an exactly
-  // solved QP. Float builds cannot resolve 1e-9; the defaults follow the scalar and keep the
-  // same ratio to kkt_tol in both (1e-2), so a step-converged iterate is as stationary,
-  // relative to its tolerance, in float as in double.
+  // Converged when the SQP step is below step_tol (inf-norm, relative to the input box) after
+  // an exactly solved QP and the projected Lagrangian gradient is within kkt_tol (below): a
+  // short step alone is not stationary where the cost is flat. Float builds cannot resolve
+  // 1e-9; the defaults follow the scalar.
   real_t step_tol = sizeof(real_t) == 8 ? R(1e-9) : R(1e-5);
   // Also converged when the line search stops at the rounding floor after an exactly solved QP
   // with the projected Lagrangian gradient <= kkt_tol (1 + |J|) / min|u_hi| (the same scale
