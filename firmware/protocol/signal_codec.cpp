@@ -5,17 +5,27 @@
 
 namespace auv::can {
 
+namespace {
+// A field of at most 64 bits spans at most 9 bytes: each pass handles the bits of one byte, so
+// a byte-aligned field is a byte copy and a float64 signal takes 8 passes instead of 64.
+constexpr int kMaxFieldBytes = 9;
+}  // namespace
+
 bool put_bits(std::uint8_t* buf, std::size_t size, std::size_t start_bit, std::uint8_t bits,
               std::uint64_t raw) {
   if (bits == 0 || bits > 64 || start_bit + bits > size * 8) return false;
-  for (std::uint8_t b = 0; b < bits; ++b) {
-    const std::size_t pos = start_bit + b;
-    const auto mask = static_cast<std::uint8_t>(1u << (pos % 8));
-    if ((raw >> b) & 1u) {
-      buf[pos / 8] = static_cast<std::uint8_t>(buf[pos / 8] | mask);
-    } else {
-      buf[pos / 8] = static_cast<std::uint8_t>(buf[pos / 8] & ~mask);
-    }
+  std::size_t pos = start_bit;
+  unsigned left = bits;
+  std::uint64_t v = raw;
+  for (int i = 0; i < kMaxFieldBytes && left > 0; ++i) {
+    const unsigned off = static_cast<unsigned>(pos % 8);
+    const unsigned n = left < 8 - off ? left : 8 - off;
+    const auto mask = static_cast<std::uint8_t>(((1u << n) - 1u) << off);
+    const auto field = static_cast<std::uint8_t>((static_cast<unsigned>(v & 0xFFu) << off) & mask);
+    buf[pos / 8] = static_cast<std::uint8_t>((buf[pos / 8] & ~mask) | field);
+    v >>= n;
+    pos += n;
+    left -= n;
   }
   return true;
 }
@@ -24,9 +34,15 @@ bool get_bits(const std::uint8_t* buf, std::size_t size, std::size_t start_bit, 
               std::uint64_t* raw) {
   if (bits == 0 || bits > 64 || start_bit + bits > size * 8) return false;
   std::uint64_t v = 0;
-  for (std::uint8_t b = 0; b < bits; ++b) {
-    const std::size_t pos = start_bit + b;
-    if ((buf[pos / 8] >> (pos % 8)) & 1u) v |= (std::uint64_t{1} << b);
+  std::size_t pos = start_bit;
+  unsigned got = 0;
+  for (int i = 0; i < kMaxFieldBytes && got < bits; ++i) {
+    const unsigned off = static_cast<unsigned>(pos % 8);
+    const unsigned n = bits - got < 8 - off ? bits - got : 8 - off;
+    const std::uint64_t chunk = (static_cast<unsigned>(buf[pos / 8]) >> off) & ((1u << n) - 1u);
+    v |= chunk << got;
+    pos += n;
+    got += n;
   }
   *raw = v;
   return true;

@@ -119,6 +119,47 @@ TEST_CASE("signal codec: every signal round-trips at both ends of its range and 
   }
 }
 
+TEST_CASE("bit fields: put_bits and get_bits equal the bit-by-bit definition at every offset") {
+  // Reference: bit b of raw is bit (start + b) of the little-endian buffer; the other bits of
+  // the buffer are left as they were.
+  std::uint64_t state = 0x9E3779B97F4A7C15ull;
+  const auto next = [&state] {
+    state ^= state << 13;
+    state ^= state >> 7;
+    state ^= state << 17;
+    return state;
+  };
+  for (std::size_t start = 0; start < 40; ++start) {
+    for (unsigned bits = 1; bits <= 64; ++bits) {
+      std::uint8_t buf[12];
+      std::uint8_t want[12];
+      for (std::size_t i = 0; i < sizeof buf; ++i) buf[i] = static_cast<std::uint8_t>(next());
+      std::memcpy(want, buf, sizeof buf);
+      const std::uint64_t raw = next();
+      const bool fits = start + bits <= 8 * sizeof buf;
+      for (unsigned b = 0; fits && b < bits; ++b) {
+        const std::size_t pos = start + b;
+        const auto mask = static_cast<std::uint8_t>(1u << (pos % 8));
+        want[pos / 8] = static_cast<std::uint8_t>(((raw >> b) & 1u) != 0 ? want[pos / 8] | mask
+                                                                         : want[pos / 8] & ~mask);
+      }
+      REQUIRE(put_bits(buf, sizeof buf, start, static_cast<std::uint8_t>(bits), raw) == fits);
+      REQUIRE(std::memcmp(buf, want, sizeof buf) == 0);  // untouched when it does not fit
+      if (!fits) continue;
+      std::uint64_t back = 0;
+      REQUIRE(get_bits(buf, sizeof buf, start, static_cast<std::uint8_t>(bits), &back));
+      const std::uint64_t field = bits == 64 ? raw : raw & ((std::uint64_t{1} << bits) - 1u);
+      REQUIRE(back == field);
+    }
+  }
+  std::uint8_t small[2] = {0, 0};
+  std::uint64_t back = 0;
+  REQUIRE_FALSE(put_bits(small, sizeof small, 9, 8, 1));  // one bit beyond the buffer
+  REQUIRE_FALSE(get_bits(small, sizeof small, 9, 8, &back));
+  REQUIRE_FALSE(put_bits(small, sizeof small, 0, 0, 1));
+  REQUIRE_FALSE(get_bits(small, sizeof small, 0, 65, &back));
+}
+
 TEST_CASE("range checks without floating-point arithmetic agree with the double comparisons") {
   const double inf = std::numeric_limits<double>::infinity();
   const double nan = std::numeric_limits<double>::quiet_NaN();
