@@ -28,9 +28,12 @@ set(AUV_CPU_FLAGS "-mcpu=cortex-m7 -mfpu=${AUV_M7_FPU} -mfloat-abi=hard -mthumb"
 # dropped as out of range.
 set(AUV_MCU_DEFINES "-DAUV_CAN_VEHICLE_DECODER=1 -DAUV_MAX_NEIGHBOURS=4 -DAUV_MAX_HORIZON=10 -DAUV_MAX_WAYPOINTS=4 -DAUV_MAX_MISSION_FLEET=4")
 # -fstack-usage: a .su file of frame sizes per object, for the static stack bound
-# (tests/target/step_report.py).
-set(CMAKE_C_FLAGS_INIT "${AUV_CPU_FLAGS} ${AUV_MCU_DEFINES} -ffunction-sections -fdata-sections -fstack-usage")
-set(CMAKE_CXX_FLAGS_INIT "${AUV_CPU_FLAGS} ${AUV_MCU_DEFINES} -ffunction-sections -fdata-sections -fstack-usage")
+# (tests/target/step_report.py). -fno-tree-loop-distribute-patterns: the solver's small zero
+# fills and copies (Eigen vectors and 5x5 matrices) stay inline stores instead of calls of
+# newlib-nano's byte-wise memset / memcpy (docs/targets.md, Budgets).
+set(AUV_CODEGEN_FLAGS "-ffunction-sections -fdata-sections -fstack-usage -fno-tree-loop-distribute-patterns")
+set(CMAKE_C_FLAGS_INIT "${AUV_CPU_FLAGS} ${AUV_MCU_DEFINES} ${AUV_CODEGEN_FLAGS}")
+set(CMAKE_CXX_FLAGS_INIT "${AUV_CPU_FLAGS} ${AUV_MCU_DEFINES} ${AUV_CODEGEN_FLAGS}")
 # Our own reset handler (no crt0); newlib-nano for libm; unused sections dropped.
 set(CMAKE_EXE_LINKER_FLAGS_INIT
     "${AUV_CPU_FLAGS} -nostartfiles --specs=nano.specs --specs=nosys.specs -Wl,--gc-sections")
