@@ -82,11 +82,14 @@ set(AUV_FLOAT_CLEAN_ENFORCE "--enforce-float-clean" CACHE STRING
 # The other instruction budgets are not met yet (docs/targets.md): reported, not enforced;
 # pass --enforce-steps to enforce them.
 set(AUV_STEP_ENFORCE "" CACHE STRING "Set to --enforce-steps to fail the target tests on the instruction budgets")
-# Met by the double build on the paper replay (docs/targets.md): enforced there by default.
+# Met by the double build on the paper replay and at the caps (docs/targets.md): enforced
+# there by default.
 if(AUV_REAL_FLOAT)
   set(AUV_REPLAY_STEP_ENFORCE ${AUV_STEP_ENFORCE})
+  set(AUV_CAPS_STEP_ENFORCE ${AUV_STEP_ENFORCE})
 else()
   set(AUV_REPLAY_STEP_ENFORCE --enforce-steps)
+  set(AUV_CAPS_STEP_ENFORCE --enforce-steps)
 endif()
 
 find_program(AUV_QEMU_ARM qemu-system-arm)
@@ -101,7 +104,7 @@ if(AUV_QEMU_ARM AND AUV_PYTHON3 AND AUV_HOST_CC AND AUV_ARM_OBJDUMP)
                 ${AUV_REPLAY_STEP_ENFORCE})
     else()
       set(test_name baremetal_solver_caps_qemu_mps2_an500)
-      set(extra --caps ${AUV_FLOAT_CLEAN_ENFORCE} ${AUV_STEP_ENFORCE})
+      set(extra --caps ${AUV_FLOAT_CLEAN_ENFORCE} ${AUV_CAPS_STEP_ENFORCE})
     endif()
     add_test(NAME ${test_name}
       COMMAND ${AUV_PYTHON3} ${AUV_REPORT}

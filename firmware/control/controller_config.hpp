@@ -63,11 +63,11 @@ struct ObserverGains {
 struct MpcSettings {
   SolverSettings position{};  // position layer (10)-(11)
   SolverSettings velocity{};  // velocity layer (17)-(18)
-  // Riccati factorisations per control step over both layers (0, the default: each layer only
-  // its own cap): the velocity layer gets what the position layer left, at most its own cap
-  // and at least one. 36 bounds the M7's worst step 15 % lower but changes the closed loop
-  // (cube8 in float leaves the velocity box, harder_sea converges later; docs/targets.md).
-  std::uint16_t step_qp_iterations = 0;
+  // Riccati factorisations per control step over both layers (0: each layer only its own
+  // cap): the velocity layer gets what the position layer left, at most its own cap and at
+  // least one. 40 (the default) leaves the velocity layer at least 16 after a capped position
+  // solve and bounds the M7's capped step below its budget (docs/targets.md, Budgets).
+  std::uint16_t step_qp_iterations = 40;
   // false (default): input term |u - u_ff|^2_R, u_ff the feed-forward holding the reference;
   // true: the paper's literal |u|^2_R (steady offset, see docs/solver.md).
   bool literal_input_cost = false;
