@@ -5,6 +5,12 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "AUV_BUILD_FUZZ needs clang and libFuzzer: cmake --preset host-fuzz")
 endif()
 
+# The bit packer is left out of the coverage instrumentation (reasons in coverage_ignore.txt).
+set_source_files_properties(
+  ${PROJECT_SOURCE_DIR}/firmware/protocol/signal_codec.cpp TARGET_DIRECTORY auv_core
+  PROPERTIES COMPILE_OPTIONS -fsanitize-coverage-ignorelist=${CMAKE_CURRENT_SOURCE_DIR}/coverage_ignore.txt
+             OBJECT_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/coverage_ignore.txt)
+
 set(AUV_FUZZ_TARGETS decoder reassembly vehicle_app vehicle_app_mpc candump scenario vehicle_config
                      mission)
 set(AUV_FUZZ_LIBS_decoder auv_core)
