@@ -1,9 +1,12 @@
 #include "sim_host/tools/min_time/min_time.hpp"
 
 #include <IpIpoptApplication.hpp>
+#include <IpIpoptData.hpp>
 #include <IpTNLP.hpp>
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <utility>
 
 #include "firmware/core/math.hpp"
 #include "firmware/reference/path.hpp"
@@ -85,8 +88,13 @@ class SmoothPlant {
 class MinTimeTnlp : public Ipopt::TNLP {
  public:
   MinTimeTnlp(const Scenario& s, std::size_t i, const MinTimeOptions& o, const WarmStart* warm,
-              MinTimeResult* out)
-      : o_(o), spec_(plant_spec(s, i)), plant_(spec_, o.sign_smoothing), warm_(warm), out_(out) {
+              const MinTimeResult* restart, MinTimeResult* out)
+      : o_(o),
+        spec_(plant_spec(s, i)),
+        plant_(spec_, o.sign_smoothing),
+        warm_(warm),
+        restart_(restart),
+        out_(out) {
     const ControllerConfig c = controller_config(s, i);
     slot_.ref = c.reference;
     slot_.offset = c.offset.cast<double>();
@@ -101,6 +109,7 @@ class MinTimeTnlp : public Ipopt::TNLP {
     K_ = o.intervals;
     M_ = o.hold_intervals;
     n_int_ = K_ + M_;
+    if (o.exact_hessian) build_hessian_structure();
   }
 
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac, Ipopt::Index& nnz_h,
@@ -108,7 +117,7 @@ class MinTimeTnlp : public Ipopt::TNLP {
     n = 1 + kX * (n_int_ + 1) + kU * n_int_;
     m = kX * n_int_ + kBand * (M_ + 1);
     nnz_jac = n_int_ * (kX * (kX + kU + 1) + kX) + (M_ + 1) * (4 + 2 + 2);
-    nnz_h = 0;
+    nnz_h = static_cast<Ipopt::Index>(h_rows_.size());
     style = C_STYLE;
     return true;
   }
@@ -158,8 +167,21 @@ class MinTimeTnlp : public Ipopt::TNLP {
     return true;
   }
 
-  bool get_starting_point(Ipopt::Index, bool, Ipopt::Number* x, bool, Ipopt::Number*,
-                          Ipopt::Number*, Ipopt::Index, bool, Ipopt::Number*) override {
+  bool get_starting_point(Ipopt::Index n, bool init_x, Ipopt::Number* x, bool init_z,
+                          Ipopt::Number* z_l, Ipopt::Number* z_u, Ipopt::Index m, bool init_lambda,
+                          Ipopt::Number* lambda) override {
+    if (restart_ != nullptr) {
+      // The previous stage's point of the same problem, multipliers included.
+      const MinTimeResult& p = *restart_;
+      if (init_x) std::copy(p.primal.begin(), p.primal.begin() + n, x);
+      if (init_z) {
+        std::copy(p.bound_lower.begin(), p.bound_lower.begin() + n, z_l);
+        std::copy(p.bound_upper.begin(), p.bound_upper.begin() + n, z_u);
+      }
+      if (init_lambda) std::copy(p.multipliers.begin(), p.multipliers.begin() + m, lambda);
+      return true;
+    }
+    if (init_z || init_lambda) return false;  // only a restart has multipliers
     if (warm_ != nullptr && warm_->t.size() >= 2) {
       warm_start(x);
       return true;
@@ -359,11 +381,87 @@ class MinTimeTnlp : public Ipopt::TNLP {
     return true;
   }
 
-  void finalize_solution(Ipopt::SolverReturn status, Ipopt::Index, const Ipopt::Number* x,
-                         const Ipopt::Number*, const Ipopt::Number*, Ipopt::Index,
-                         const Ipopt::Number*, const Ipopt::Number*, Ipopt::Number,
-                         const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+  // Hessian of the Lagrangian. The shooting map of an interval depends on 16 variables (T, its
+  // start node, its force); its second derivatives are central differences of lambda^T F, which
+  // leave an error of O(h^2) in the curvature only (the constraints and their Jacobian stay as
+  // they are). The band constraints are differentiated by hand.
+  bool eval_h(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number, Ipopt::Index,
+              const Ipopt::Number* lambda, bool, Ipopt::Index nele, Ipopt::Index* irow,
+              Ipopt::Index* jcol, Ipopt::Number* val) override {
+    if (val == nullptr) {
+      for (Ipopt::Index e = 0; e < nele; ++e) {
+        irow[e] = h_rows_[static_cast<std::size_t>(e)];
+        jcol[e] = h_cols_[static_cast<std::size_t>(e)];
+      }
+      return true;
+    }
+    std::fill(val, val + nele, 0.0);
+    if (lambda == nullptr) return true;  // the objective T is linear
+    const double T = x[0];
+    for (int iv = 0; iv < n_int_; ++iv) {
+      Block z;
+      z[0] = T;
+      z.segment<kX>(1) = node(x, iv);
+      z.tail<kU>() = Eigen::Map<const Vec5d>(x + ui(iv));
+      const Vec10 lam = Eigen::Map<const Vec10>(lambda + kX * iv);
+      // The constraint is x_{n+1} - F(z): its curvature is that of -lambda^T F.
+      auto phi = [&](const Block& zz) { return -lam.dot(shoot_block(iv, zz)); };
+      Block step;
+      for (int a = 0; a < kBlock; ++a) step[a] = 1e-4 * std::max(1.0, std::fabs(z[a]));
+      // Forward second differences (1 + 16 + 136 shoots per interval instead of 1 + 32 + 480 for
+      // central ones): an O(h) error in the curvature slows the Newton steps' convergence
+      // a little, the constraints and the answer stay exact.
+      const double p0 = phi(z);
+      Block plus;
+      for (int a = 0; a < kBlock; ++a) {
+        Block zp = z;
+        zp[a] += step[a];
+        plus[a] = phi(zp);
+      }
+      const int* slot = &h_block_[static_cast<std::size_t>(iv) * kBlockPairs];
+      int pair = 0;
+      for (int a = 0; a < kBlock; ++a) {
+        for (int b = 0; b <= a; ++b) {
+          Block zz = z;
+          zz[a] += step[a];
+          zz[b] += step[b];
+          val[slot[pair++]] += (phi(zz) - plus[a] - plus[b] + p0) / (step[a] * step[b]);
+        }
+      }
+    }
+    for (int j = 0; j <= M_; ++j) {
+      const Vec10 s = node(x, K_ + j);
+      const double t = node_time(T, K_ + j);
+      Vec5d ref, rate, ref_p, rate_p, ref_m, rate_m;
+      slot_.at(t, &ref, &rate);
+      const double dt = 1e-4;
+      slot_.at(t + dt, &ref_p, &rate_p);
+      slot_.at(t - dt, &ref_m, &rate_m);
+      const Vec5d acc = (rate_p - rate_m) / (2 * dt);
+      const int r = kX * n_int_ + kBand * j;
+      const Eigen::Vector3d dp = s.head<3>() - ref.head<3>();
+      const int* slot = &h_band_[static_cast<std::size_t>(j) * kBandEntries];
+      for (int k = 0; k < 3; ++k) {
+        val[slot[2 * k]] += 2.0 * lambda[r];
+        val[slot[2 * k + 1]] += -2.0 * lambda[r] * rate[k];
+      }
+      val[slot[6]] +=
+          lambda[r] * (2.0 * rate.head<3>().squaredNorm() - 2.0 * dp.dot(acc.head<3>())) -
+          lambda[r + 1] * acc[3] - lambda[r + 2] * acc[4];
+    }
+    return true;
+  }
+
+  void finalize_solution(Ipopt::SolverReturn status, Ipopt::Index n, const Ipopt::Number* x,
+                         const Ipopt::Number* z_l, const Ipopt::Number* z_u, Ipopt::Index m,
+                         const Ipopt::Number*, const Ipopt::Number* lambda, Ipopt::Number,
+                         const Ipopt::IpoptData* data, Ipopt::IpoptCalculatedQuantities*) override {
     out_->solved = status == Ipopt::SUCCESS || status == Ipopt::STOP_AT_ACCEPTABLE_POINT;
+    out_->iterations += data != nullptr ? data->iter_count() : 0;
+    out_->primal.assign(x, x + n);
+    out_->bound_lower.assign(z_l, z_l + n);
+    out_->bound_upper.assign(z_u, z_u + n);
+    out_->multipliers.assign(lambda, lambda + m);
     out_->time = x[0];
     out_->transit_intervals = K_;
     out_->t.clear();
@@ -393,10 +491,54 @@ class MinTimeTnlp : public Ipopt::TNLP {
     return plant_.flow(node_time(T, iv), x, u, interval(T, iv), o_.substeps);
   }
 
+  // One interval's variables in the optimiser's units: T, the start node, the force.
+  static constexpr int kBlock = 1 + kX + kU;
+  static constexpr int kBlockPairs = kBlock * (kBlock + 1) / 2;
+  static constexpr int kBandEntries = 7;
+  using Block = Eigen::Matrix<double, kBlock, 1>;
+  Vec10 shoot_block(int iv, const Block& z) const {
+    const Vec5d u = z.tail<kU>().cwiseProduct(tau_max_).cwiseQuotient(force_unit_);
+    return shoot(z[0], iv, z.segment<kX>(1), u);
+  }
+
+  // Lower-triangle entries of the Lagrangian's Hessian, each (row, col) once: per interval the
+  // dense block of its 16 variables (T is shared, so its entries collect every interval's), per
+  // hold node the band constraint's (position, position) and (position, T) entries.
+  void build_hessian_structure() {
+    std::map<std::pair<int, int>, int> index;
+    auto entry = [&](int r, int c) {
+      if (r < c) std::swap(r, c);
+      const auto it = index.emplace(std::make_pair(r, c), static_cast<int>(h_rows_.size()));
+      if (it.second) {
+        h_rows_.push_back(r);
+        h_cols_.push_back(c);
+      }
+      return it.first->second;
+    };
+    for (int iv = 0; iv < n_int_; ++iv) {
+      int col[kBlock];
+      col[0] = 0;
+      for (int c = 0; c < kX; ++c) col[1 + c] = xi(iv) + c;
+      for (int c = 0; c < kU; ++c) col[1 + kX + c] = ui(iv) + c;
+      for (int a = 0; a < kBlock; ++a) {
+        for (int b = 0; b <= a; ++b) h_block_.push_back(entry(col[a], col[b]));
+      }
+    }
+    for (int j = 0; j <= M_; ++j) {
+      const int xs = xi(K_ + j);
+      for (int k = 0; k < 3; ++k) {
+        h_band_.push_back(entry(xs + k, xs + k));
+        h_band_.push_back(entry(xs + k, 0));
+      }
+      h_band_.push_back(entry(0, 0));
+    }
+  }
+
   MinTimeOptions o_;
   PlantSpec spec_;
   SmoothPlant plant_;
   const WarmStart* warm_;
+  const MinTimeResult* restart_;
   MinTimeResult* out_;
   Slot slot_;
   PlantState x0_;
@@ -404,6 +546,9 @@ class MinTimeTnlp : public Ipopt::TNLP {
   Vec5d force_unit_;  // optimisation variable = force_unit * tau / tau_max
   double z_min_ = 0, z_max_ = 0, theta_max_ = 0;
   int K_ = 0, M_ = 0, n_int_ = 0;
+  std::vector<Ipopt::Index> h_rows_, h_cols_;  // Hessian structure (lower triangle)
+  std::vector<int> h_block_;                   // per interval, kBlockPairs entry numbers
+  std::vector<int> h_band_;                    // per hold node, kBandEntries entry numbers
 };
 
 const char* status_text(Ipopt::ApplicationReturnStatus s) {
@@ -440,26 +585,68 @@ WarmStart warm_start_from_run(const RunLog& log, std::size_t vehicle, double arr
   return w;
 }
 
-MinTimeResult solve_min_time(const Scenario& s, std::size_t vehicle, const MinTimeOptions& o,
-                             const WarmStart* warm) {
-  MinTimeResult r;
-  Ipopt::SmartPtr<Ipopt::TNLP> nlp = new MinTimeTnlp(s, vehicle, o, warm, &r);
+namespace {
+
+// One IPOPT run of the problem with the bias term's sign smoothed over `eps`, from `warm` (or the
+// straight line) or, if given, from the point and multipliers of a previous run.
+void solve_stage(const Scenario& s, std::size_t vehicle, const MinTimeOptions& o, double eps,
+                 const WarmStart* warm, const MinTimeResult* restart, MinTimeResult* r) {
+  MinTimeOptions os = o;
+  os.sign_smoothing = eps;
+  Ipopt::SmartPtr<Ipopt::TNLP> nlp = new MinTimeTnlp(s, vehicle, os, warm, restart, r);
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   app->Options()->SetIntegerValue("print_level", o.verbose ? 5 : 0);
   app->Options()->SetStringValue("sb", "yes");
-  app->Options()->SetStringValue("hessian_approximation", "limited-memory");
-  app->Options()->SetStringValue("mu_strategy", "adaptive");
+  app->Options()->SetStringValue("hessian_approximation",
+                                 o.exact_hessian ? "exact" : "limited-memory");
+  app->Options()->SetStringValue("mu_strategy", o.monotone_barrier ? "monotone" : "adaptive");
   app->Options()->SetNumericValue("tol", o.tolerance);
   app->Options()->SetNumericValue("constr_viol_tol", 1e-8);
   app->Options()->SetNumericValue("acceptable_tol", o.acceptable_tolerance);
   app->Options()->SetIntegerValue("max_iter", o.max_iterations);
+  if (restart != nullptr && o.restart_multipliers) {
+    // Start at the previous optimum with its multipliers and a small barrier parameter, not
+    // pushed back into the interior: the next stage's optimum is close.
+    app->Options()->SetStringValue("warm_start_init_point", "yes");
+    app->Options()->SetNumericValue("mu_init", 1e-6);
+    app->Options()->SetNumericValue("warm_start_bound_push", 1e-9);
+    app->Options()->SetNumericValue("warm_start_bound_frac", 1e-9);
+    app->Options()->SetNumericValue("warm_start_slack_bound_push", 1e-9);
+    app->Options()->SetNumericValue("warm_start_slack_bound_frac", 1e-9);
+    app->Options()->SetNumericValue("warm_start_mult_bound_push", 1e-9);
+  }
   if (app->Initialize() != Ipopt::Solve_Succeeded) {
-    r.status = "IPOPT did not initialise";
-    return r;
+    r->solved = false;
+    r->status = "IPOPT did not initialise";
+    return;
   }
   const Ipopt::ApplicationReturnStatus st = app->OptimizeTNLP(nlp);
-  r.status = status_text(st);
-  r.solved = r.solved && (st == Ipopt::Solve_Succeeded || st == Ipopt::Solved_To_Acceptable_Level);
+  r->status = status_text(st);
+  r->solved =
+      r->solved && (st == Ipopt::Solve_Succeeded || st == Ipopt::Solved_To_Acceptable_Level);
+}
+
+}  // namespace
+
+MinTimeResult solve_min_time(const Scenario& s, std::size_t vehicle, const MinTimeOptions& o,
+                             const WarmStart* warm) {
+  // Continuation in the smoothing width: each wider stage is a smoother problem whose optimum
+  // starts the next; the last stage is the problem itself (o.sign_smoothing), and only its
+  // status counts.
+  std::vector<double> widths;
+  for (double eps : o.smoothing_continuation) {
+    if (eps > o.sign_smoothing) widths.push_back(eps);
+  }
+  widths.push_back(o.sign_smoothing);
+  MinTimeResult r, previous;
+  for (std::size_t k = 0; k < widths.size(); ++k) {
+    const bool restart = k > 0 && previous.primal.size() > 0;
+    MinTimeResult stage;
+    stage.iterations = previous.iterations;
+    solve_stage(s, vehicle, o, widths[k], warm, restart ? &previous : nullptr, &stage);
+    previous = std::move(stage);
+  }
+  r = std::move(previous);
   return r;
 }
 

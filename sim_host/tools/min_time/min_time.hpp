@@ -28,14 +28,22 @@ struct MinTimeOptions {
   // Width of tanh(nu / eps) standing in for sign(nu) in the disturbance's bias term (26), so the
   // problem is smooth; the answer is checked against the plant's own sign (min_time_check).
   double sign_smoothing = 1e-3;  // m/s, rad/s
-  double band_position = 0.2;    // m (docs/metrics.md)
-  double band_angle = 0.05;      // rad
+  // Wider smoothing widths solved first, each stage starting from the previous optimum: with the
+  // sharp tanh of the problem itself IPOPT's steps stay short wherever a velocity crosses zero.
+  std::vector<double> smoothing_continuation = {1e-2};
+  bool restart_multipliers = true;  // later stages start from the multipliers too
+  bool monotone_barrier = true;     // IPOPT mu_strategy monotone (else adaptive)
+  double band_position = 0.2;       // m (docs/metrics.md)
+  double band_angle = 0.05;         // rad
   int max_iterations = 3000;
   // Optimise the forces as shares of tau_max (better conditioned for the limited-memory Hessian
   // on most vehicles; on some IPOPT certifies the optimum only in newtons).
   bool scale_forces = true;
   double tolerance = 1e-7;             // IPOPT tol (scaled KKT error)
   double acceptable_tolerance = 1e-5;  // IPOPT acceptable_tol (15 iterations in a row)
+  // Newton steps on the Lagrangian's Hessian (second differences of the shooting map) instead of
+  // IPOPT's limited-memory quasi-Newton approximation.
+  bool exact_hessian = true;
   bool verbose = false;
 };
 
@@ -48,6 +56,10 @@ struct MinTimeResult {
   std::vector<PlantState> x;
   std::vector<Vec5d> tau;
   int transit_intervals = 0;
+  int iterations = 0;  // IPOPT iterations, summed over the continuation stages
+  // IPOPT's final point (variables, bound multipliers, constraint multipliers): the start of
+  // the next continuation stage.
+  std::vector<double> primal, bound_lower, bound_upper, multipliers;
 };
 
 // A starting point for IPOPT: a trajectory of the same vehicle that reaches the band, e.g. a

@@ -8,6 +8,7 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <filesystem>
 #include <fstream>
@@ -68,6 +69,16 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 200));
   app.add_option("--max-iterations", o.max_iterations, "IPOPT iteration limit per vehicle")
       ->check(CLI::Range(10, 100000));
+  app.add_option("--sign-smoothing", o.sign_smoothing,
+                 "Width of tanh(nu / eps) in place of sign(nu) in the bias term (m/s, rad/s)")
+      ->check(CLI::Range(1e-6, 1.0));
+  std::string continuation = "1e-2";
+  app.add_option("--continuation", continuation,
+                 "Wider smoothing widths solved first, comma-separated, each stage starting from "
+                 "the previous optimum, or 'none' (default 1e-2)");
+  bool cold_multipliers = false;
+  app.add_flag("--cold-multipliers", cold_multipliers,
+               "Start each continuation stage from the previous point only, not its multipliers");
   app.add_option("--tol", o.tolerance, "IPOPT tol")->check(CLI::Range(1e-12, 1.0));
   app.add_option("--acceptable-tol", o.acceptable_tolerance, "IPOPT acceptable_tol")
       ->check(CLI::Range(1e-12, 1.0));
@@ -75,6 +86,9 @@ int main(int argc, char** argv) {
   app.add_flag("--forces-in-newtons", newtons,
                "Optimise the forces in N and N m from the start (default: as shares of tau_max "
                "first, in N where IPOPT stalls)");
+  bool limited_memory = false;
+  app.add_flag("--limited-memory", limited_memory,
+               "IPOPT's limited-memory Hessian approximation instead of the Lagrangian's Hessian");
   app.add_option("--warm-start", warm_scheme,
                  "Start IPOPT from this scheme's closed-loop run of the vehicle, or 'none' "
                  "(a straight line)");
@@ -84,6 +98,27 @@ int main(int argc, char** argv) {
   app.add_flag("-v,--verbose", o.verbose, "IPOPT's iteration log");
   CLI11_PARSE(app, argc, argv);
   o.scale_forces = !newtons;
+  o.exact_hessian = !limited_memory;
+  o.restart_multipliers = !cold_multipliers;
+  o.smoothing_continuation.clear();
+  if (continuation != "none") {
+    std::size_t pos = 0;
+    while (pos <= continuation.size()) {
+      const std::size_t end = std::min(continuation.find(',', pos), continuation.size());
+      const std::string item = continuation.substr(pos, end - pos);
+      char* rest = nullptr;
+      const double eps = std::strtod(item.c_str(), &rest);
+      if (item.empty() || rest == nullptr || *rest != '\0' || !(eps > 0) || eps > 1.0) {
+        std::fprintf(stderr,
+                     "auv_min_time: --continuation: expected smoothing widths in (0, 1] "
+                     "separated by commas, or none; got \"%s\"\n",
+                     continuation.c_str());
+        return 2;
+      }
+      o.smoothing_continuation.push_back(eps);
+      pos = end + 1;
+    }
+  }
   if (seeds > 0 && seed >= 0) {
     std::fprintf(stderr, "auv_min_time: --seed and --seeds: give one of them\n");
     return 2;
@@ -123,8 +158,8 @@ int main(int argc, char** argv) {
           "# %s, seed %lld: minimum time into the band (0.2 m / 0.05 rad, held %.1f s), "
           "K = %d, warm start %s\n",
           path.c_str(), sd, o.hold, o.intervals, warm_scheme.c_str());
-      std::printf("%-7s %10s %10s %-12s %-8s %12s %12s %12s\n", "vehicle", "t_min (s)", "run (s)",
-                  "status", "start", "defect", "nu excess", "band excess");
+      std::printf("%-7s %10s %10s %-12s %-12s %6s %12s %12s %12s\n", "vehicle", "t_min (s)",
+                  "run (s)", "status", "start", "iter", "defect", "nu excess", "band excess");
       RunLog warm_log;
       Summary warm_sum;
       if (warm_scheme != "none") {
@@ -141,25 +176,33 @@ int main(int argc, char** argv) {
         const bool use_warm = warm_scheme != "none" && warm_sum.vehicle_convergence_time[i] > 0 &&
                               warm_sum.vehicle_convergence_time[i] + o.hold < warm_log.t.back();
         if (use_warm) ws = warm_start_from_run(warm_log, i, warm_sum.vehicle_convergence_time[i]);
-        // Where IPOPT stalls (iteration limit), the next start / scaling is tried and the first
-        // solved answer kept (each a local optimum, like any other).
+        // Each start (closed-loop run, straight line; forces scaled, then in newtons) is solved
+        // with both of IPOPT's barrier strategies, which end in different local optima on some
+        // vehicles; the faster solved answer is kept. Where neither solves, the next start.
         MinTimeResult r;
         std::string how;
-        for (int attempt = o.scale_forces ? 0 : 2; attempt < 4 && !r.solved; ++attempt) {
-          MinTimeOptions oa = o;
-          oa.scale_forces = attempt < 2;
-          const bool from_run = attempt % 2 == 0;
+        int iterations = 0;  // over every attempt
+        for (int group = o.scale_forces ? 0 : 2; group < 4 && !r.solved; ++group) {
+          const bool from_run = group % 2 == 0;
           if (from_run && !use_warm) continue;
-          MinTimeResult a = solve_min_time(s, i, oa, from_run ? &ws : nullptr);
-          if (a.solved || r.x.empty()) {
-            r = std::move(a);
-            how = std::string(from_run ? "run" : "line") + (oa.scale_forces ? "" : ",N");
+          for (const bool monotone : {true, false}) {
+            MinTimeOptions oa = o;
+            oa.scale_forces = group < 2;
+            oa.monotone_barrier = monotone;
+            MinTimeResult a = solve_min_time(s, i, oa, from_run ? &ws : nullptr);
+            iterations += a.iterations;
+            const bool better = a.solved && (!r.solved || a.time < r.time);
+            if (better || r.x.empty()) {
+              r = std::move(a);
+              how = std::string(from_run ? "run" : "line") + (oa.scale_forces ? "" : ",N") +
+                    (monotone ? ",mono" : ",adapt");
+            }
           }
         }
         const MinTimeCheck c = min_time_check(s, i, r, o);
-        std::printf("AUV%-4zu %10.2f %10.2f %-12s %-8s %12.2e %12.2e %12.2e\n", i + 1, r.time,
-                    use_warm ? ws.arrival : 0.0, r.status.c_str(), how.c_str(), c.state_defect,
-                    c.velocity_excess, c.band_excess);
+        std::printf("AUV%-4zu %10.2f %10.2f %-12s %-12s %6d %12.2e %12.2e %12.2e\n", i + 1, r.time,
+                    use_warm ? ws.arrival : 0.0, r.status.c_str(), how.c_str(), iterations,
+                    c.state_defect, c.velocity_excess, c.band_excess);
         std::fflush(stdout);
         all = all && r.solved;
         worst = std::max(worst, r.time);
