@@ -89,6 +89,11 @@ int main(int argc, char** argv) {
   bool limited_memory = false;
   app.add_flag("--limited-memory", limited_memory,
                "IPOPT's limited-memory Hessian approximation instead of the Lagrangian's Hessian");
+  std::string barrier = "both";
+  app.add_option("--barrier", barrier,
+                 "IPOPT barrier strategy per start: monotone, adaptive or both (the faster solved "
+                 "answer kept)")
+      ->check(CLI::IsMember({"monotone", "adaptive", "both"}));
   app.add_option("--warm-start", warm_scheme,
                  "Start IPOPT from this scheme's closed-loop run of the vehicle, or 'none' "
                  "(a straight line)");
@@ -186,6 +191,8 @@ int main(int argc, char** argv) {
           const bool from_run = group % 2 == 0;
           if (from_run && !use_warm) continue;
           for (const bool monotone : {true, false}) {
+            if ((monotone && barrier == "adaptive") || (!monotone && barrier == "monotone"))
+              continue;
             MinTimeOptions oa = o;
             oa.scale_forces = group < 2;
             oa.monotone_barrier = monotone;
