@@ -8,10 +8,12 @@
 #include <filesystem>
 #include <fstream>
 
+#include "firmware/reference/path.hpp"
 #include "sim_host/compare/in_box_limit.hpp"
 #include "sim_host/compare/metric_table.hpp"
 #include "sim_host/compare/summary_reader.hpp"
 #include "sim_host/metrics/metrics.hpp"
+#include "sim_host/runner/sil_runner.hpp"
 #include "tests/support/scratch_files.hpp"
 
 using namespace auv;
@@ -156,5 +158,27 @@ TEST_CASE("The shipped paper limit file covers the paper scenario's vehicles") {
   for (std::size_t i = 0; i < t.size(); ++i) {
     INFO("AUV " << i + 1);
     CHECK(t[i] > 0);
+  }
+}
+
+TEST_CASE("The shipped harder-sea limit file covers seeds 1-16, no faster than a straight line") {
+  // The harder sea draws each vehicle's plant from the seed: one solved row per (seed, vehicle)
+  // of the 16-seed campaign (docs/results.md, "The in-box limit"). No limit can beat going
+  // straight at the largest speed the linear velocity box allows, minus the band.
+  const Scenario base = load_scenario(kHarder);
+  const std::vector<LimitRow> rows = read_limit_file(limit_file_for(kHarder));
+  for (long long seed = 1; seed <= 16; ++seed) {
+    Scenario s = base;
+    s.seed = static_cast<decltype(s.seed)>(seed);
+    const std::vector<double> t = vehicle_limits(s, rows);
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      INFO("seed " << seed << ", AUV " << i + 1 << ": limit " << t[i] << " s");
+      REQUIRE(t[i] > 0);
+      const ControllerConfig c = controller_config(s, i);
+      const ReferenceSample ref = reference_at(c.reference, static_cast<real_t>(t[i]));
+      const Vec5d slot = ref.eta.cast<double>() + c.offset.cast<double>();
+      const double dist = (slot.head<3>() - s.vehicles[i].eta0.head<3>()).norm();
+      CHECK(t[i] >= (dist - 0.2) / s.nu_max.head<3>().norm());
+    }
   }
 }
