@@ -382,9 +382,9 @@ class MinTimeTnlp : public Ipopt::TNLP {
   }
 
   // Hessian of the Lagrangian. The shooting map of an interval depends on 16 variables (T, its
-  // start node, its force); its second derivatives are central differences of lambda^T F, which
-  // leave an error of O(h^2) in the curvature only (the constraints and their Jacobian stay as
-  // they are). The band constraints are differentiated by hand.
+  // start node, its force); its second derivatives are second differences of lambda^T F, an
+  // error in the curvature only (the constraints and their Jacobian stay as they are). The band
+  // constraints are differentiated by hand.
   bool eval_h(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number, Ipopt::Index,
               const Ipopt::Number* lambda, bool, Ipopt::Index nele, Ipopt::Index* irow,
               Ipopt::Index* jcol, Ipopt::Number* val) override {
