@@ -240,7 +240,8 @@ class GaussNewtonSqp {
     const real_t weight = pr->halfspace_weight;
     const real_t b_eff = effective_b(d);
     const real_t viol0 = std::fmax(R(0), d.a.dot(sol.u[0]) - b_eff);
-    cost_gradient(d, w);
+    // A stationarity test of this iterate (pr->stat >= 0) has already left its gradient in w.
+    if (pr->stat < R(0)) cost_gradient(d, w);
     real_t dir = 0;
     for (int k = 0; k < N; ++k) dir += w->grad[k].dot(w->du[k]);
     dir -= weight * viol0;
