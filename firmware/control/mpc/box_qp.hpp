@@ -14,6 +14,7 @@
 #include "firmware/control/mpc/masked_riccati.hpp"
 #include "firmware/control/mpc/ocp_types.hpp"
 #include "firmware/control/mpc/solver_settings.hpp"
+#include "firmware/control/mpc/stage_matvec.hpp"
 #include "firmware/control/mpc/state_box_lagrangian.hpp"
 #include "firmware/control/mpc/unit_columns.hpp"
 
@@ -68,13 +69,13 @@ class ProjectedNewtonBoxQp {
     (*dx)[0].setZero();
     for (int k = 0; k < N; ++k) {
       (*dx)[k + 1] = a_times<NX>(w.A[k], w.a_unit[k], (*dx)[k]);
-      (*dx)[k + 1].noalias() += w.B[k] * du[k];
+      add_mat_vec<NX, NU>(w.B[k], du[k], &(*dx)[k + 1]);
     }
     X costate = w.qd_t[N].cwiseProduct((*dx)[N]) + w.qg_t[N] +
                 StateBox::model_derivative(d, w, N, (*dx)[N]);
     for (int k = N - 1; k >= 0; --k) {
       (*g)[k] = (R(2) * d.r + U::Constant(w.damping)).cwiseProduct(du[k]) + w.rg[k];
-      (*g)[k].noalias() += w.B[k].transpose() * costate;
+      add_mat_t_vec<NU, NX>(w.B[k], costate, &(*g)[k]);
       if (k == 0) {
         (*g)[k] += lambda * d.a;
       } else {
@@ -95,7 +96,7 @@ class ProjectedNewtonBoxQp {
       v += du[k].dot((d.r + U::Constant(R(0.5) * w.damping)).cwiseProduct(du[k])) +
            w.rg[k].dot(du[k]);
       X next = a_times<NX>(w.A[k], w.a_unit[k], dx);
-      next.noalias() += w.B[k] * du[k];
+      add_mat_vec<NX, NU>(w.B[k], du[k], &next);
       dx = next;
       v += R(0.5) * dx.dot(w.qd_t[k + 1].cwiseProduct(dx)) + w.qg_t[k + 1].dot(dx);
       v += StateBox::model_value(d, w, k + 1, dx);

@@ -20,6 +20,7 @@
 #include "firmware/control/mpc/ocp_types.hpp"
 #include "firmware/control/mpc/small_cholesky.hpp"
 #include "firmware/control/mpc/small_products.hpp"
+#include "firmware/control/mpc/stage_matvec.hpp"
 #include "firmware/control/mpc/unit_columns.hpp"
 
 namespace auv {
@@ -68,9 +69,9 @@ class MaskedRiccati {
   static void lambda_path(OcpWorkspace<D>* w) {
     X ds = X::Zero();
     for (int k = 0; k < N; ++k) {
-      if (k > 0) w->w_lambda[k].noalias() = w->K[k] * ds;
+      if (k > 0) set_mat_vec<NU, NX>(w->K[k], ds, &w->w_lambda[k]);
       X ns = a_times<NX>(w->A[k], w->a_unit[k], ds);
-      ns.noalias() += w->B[k] * w->w_lambda[k];
+      add_mat_vec<NX, NU>(w->B[k], w->w_lambda[k], &ns);
       ds = ns;
     }
   }
@@ -113,7 +114,7 @@ class MaskedRiccati {
     times_a<NU, NX>(btp, A, w->a_unit[k], &st->hux);
     U& h = st->h;
     h = w->rg[k];
-    h.noalias() += B.transpose() * p;
+    add_mat_t_vec<NU, NX>(B, p, &h);
     if (k == 0) h += lambda * d.a;
 
     MUU hm = huu;
@@ -176,19 +177,20 @@ class MaskedRiccati {
     add_at_times<NX, NX>(A, unit, pa, &pn);
     X pv = w.qg[k];
     add_at_times<NX, 1>(A, unit, *p, &pv);
-    pv.noalias() += st.hux.transpose() * kf;
+    add_mat_t_vec<NX, NU>(st.hux, kf, &pv);
     bool any_fixed = false;
     for (int i = 0; i < NU; ++i) any_fixed = any_fixed || w.fixed[k][i];
     if (kJosephOnHeldStages && any_fixed) {
+      // K'huu K + K'hux + hux'K as K'(huu K + 2 hux): the same after the symmetrisation below,
+      // one product fewer, and still second-order in a rounding error of K (huu K + hux = 0 on
+      // the free rows).
       MUX hk;
-      hk.noalias() = st.huu * K;
-      pn.noalias() += K.transpose() * hk;
-      MXX cross;
-      cross.noalias() = K.transpose() * st.hux;
-      pn += cross + cross.transpose();
+      mul<NU, NU, NX>(st.huu, K, &hk);
+      hk += R(2) * st.hux;
+      small_product<true, true, NX, NU, NX>(K, hk, &pn);
       U t = st.h;
-      t.noalias() += st.huu * kf;
-      pv.noalias() += K.transpose() * t;
+      small_product<false, true, NU, NU, 1>(st.huu, kf, &t);
+      small_product<true, true, NX, NU, 1>(K, t, &pv);
     } else {
       small_product<true, true, NX, NU, NX>(st.hux, K, &pn);
     }
@@ -201,9 +203,9 @@ class MaskedRiccati {
     X dx = X::Zero();
     for (int k = 0; k < N; ++k) {
       w->du_newton[k] = w->kff[k];
-      w->du_newton[k].noalias() += w->K[k] * dx;
+      add_mat_vec<NU, NX>(w->K[k], dx, &w->du_newton[k]);
       X nx = a_times<NX>(w->A[k], w->a_unit[k], dx);
-      nx.noalias() += w->B[k] * w->du_newton[k];
+      add_mat_vec<NX, NU>(w->B[k], w->du_newton[k], &nx);
       dx = nx;
     }
     for (int k = 0; k < N; ++k) {
