@@ -79,14 +79,17 @@ set(AUV_RAM_ENFORCE "--enforce-ram" CACHE STRING
 # codec checks ranges and carries integers without doubles), enforced by default.
 set(AUV_FLOAT_CLEAN_ENFORCE "--enforce-float-clean" CACHE STRING
   "--enforce-float-clean: fail a float build with double arithmetic in a step (empty: report only)")
-# The other instruction budgets are not met yet (docs/targets.md): reported, not enforced;
-# pass --enforce-steps to enforce them.
-set(AUV_STEP_ENFORCE "" CACHE STRING "Set to --enforce-steps to fail the target tests on the instruction budgets")
-# Met by the double build on the paper replay and at the caps (docs/targets.md): enforced
-# there by default.
+# Instruction budgets (docs/targets.md): the worst step is met by both builds on the paper
+# replay and at the caps, enforced by default; the float build's median budget is not met yet
+# (reported; AUV_STEP_ENFORCE=--enforce-steps enforces it too).
+set(AUV_STEP_ENFORCE "" CACHE STRING "Set to --enforce-steps to fail the float replay test on the median budget as well")
 if(AUV_REAL_FLOAT)
-  set(AUV_REPLAY_STEP_ENFORCE ${AUV_STEP_ENFORCE})
-  set(AUV_CAPS_STEP_ENFORCE ${AUV_STEP_ENFORCE})
+  if(AUV_STEP_ENFORCE)
+    set(AUV_REPLAY_STEP_ENFORCE ${AUV_STEP_ENFORCE})
+  else()
+    set(AUV_REPLAY_STEP_ENFORCE --enforce-worst-step)
+  endif()
+  set(AUV_CAPS_STEP_ENFORCE --enforce-steps)
 else()
   set(AUV_REPLAY_STEP_ENFORCE --enforce-steps)
   set(AUV_CAPS_STEP_ENFORCE --enforce-steps)

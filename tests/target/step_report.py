@@ -301,6 +301,8 @@ def main():
     ap.add_argument("--enforce-ram", action="store_true")
     ap.add_argument("--enforce-steps", action="store_true",
                     help="fail on the instruction budgets and on double arithmetic in a float step")
+    ap.add_argument("--enforce-worst-step", action="store_true",
+                    help="fail on the worst-step budget (the median budget is only reported)")
     ap.add_argument("--enforce-float-clean", action="store_true",
                     help="fail on double arithmetic (software helpers or DP VFP) in a float step")
     ap.add_argument("--table-symbol", default="", help="replay table, excluded from product flash")
@@ -373,6 +375,7 @@ def main():
     print(f"  in double-precision helpers (libgcc __aeabi_d*, double libm): max {soft_max:,} per "
           f"step; DP VFP instructions: max {dp_max:,} per step")
     steps_sink = failures if a.enforce_steps else todo
+    worst_sink = failures if (a.enforce_steps or a.enforce_worst_step) else todo
     clean_sink = failures if (a.enforce_steps or a.enforce_float_clean) else todo
     if a.precision == "float":
         if soft_max != 0:
@@ -380,7 +383,7 @@ def main():
         if dp_max != 0:
             clean_sink.append(f"float step runs {dp_max} double-precision VFP instructions")
     if a.worst_budget and tot[-1] > a.worst_budget:
-        steps_sink.append(f"worst step ({label}) {tot[-1]:,} instructions > budget {a.worst_budget:,}")
+        worst_sink.append(f"worst step ({label}) {tot[-1]:,} instructions > budget {a.worst_budget:,}")
     if a.median_budget and not a.caps and percentile(tot, 50) > a.median_budget:
         steps_sink.append(f"median step {percentile(tot, 50):,} > budget {a.median_budget:,}")
     print(f"  budgets: worst <= {a.worst_budget:,}" +

@@ -333,6 +333,19 @@ void fill_output(const ControllerConfig& c, const Model& model, const MpcInput& 
   out->tau_scale = vt.vf.scale;
 }
 
+// The position layer's settings with the step's joint factorisation budget applied: the
+// budget less the velocity layer's reserve, within [1, the layer's own cap].
+inline SolverSettings position_settings(const MpcSettings& m) {
+  SolverSettings s = m.position;
+  if (m.step_qp_iterations == 0) return s;
+  const int left = static_cast<int>(m.step_qp_iterations) - static_cast<int>(m.velocity_qp_reserve);
+  const int cap = left < 1 ? 1 : left;
+  if (cap < static_cast<int>(s.max_qp_iterations)) {
+    s.max_qp_iterations = static_cast<std::uint16_t>(cap);
+  }
+  return s;
+}
+
 // The velocity layer's settings with the step's joint factorisation budget applied: what the
 // position layer left of it, within [1, the layer's own cap].
 inline SolverSettings velocity_settings(const MpcSettings& m, std::uint16_t position_used) {
@@ -359,7 +372,8 @@ Status HierarchicalDlmpc<N>::step(const ControllerConfig& c, const Model& model,
   const PositionTerms pt = position_lyapunov(c, in, r0, pos_problem_.eta_ref[0], &pos_data_);
   if (pos_sol_.valid) PositionSolver::shift(&pos_sol_);
   pos_warm_ = pos_sol_;
-  out->position = PositionSolver::solve(pos_problem_, pos_data_, c.mpc.position, &ws_, &pos_sol_);
+  out->position =
+      PositionSolver::solve(pos_problem_, pos_data_, position_settings(c.mpc), &ws_, &pos_sol_);
   if (out->position.status == SolverStatus::kNumericalFailure) {
     pos_sol_.valid = false;
     vel_sol_.valid = false;
