@@ -69,13 +69,21 @@ class ProjectedNewtonBoxQp {
     (*dx)[0].setZero();
     for (int k = 0; k < N; ++k) {
       (*dx)[k + 1] = a_times<NX>(w.A[k], w.a_unit[k], (*dx)[k]);
+#if defined(AUV_REAL_FLOAT)
       add_mat_vec<NX, NU>(w.B[k], du[k], &(*dx)[k + 1]);
+#else
+      (*dx)[k + 1].noalias() += w.B[k] * du[k];
+#endif
     }
     X costate = w.qd_t[N].cwiseProduct((*dx)[N]) + w.qg_t[N] +
                 StateBox::model_derivative(d, w, N, (*dx)[N]);
     for (int k = N - 1; k >= 0; --k) {
       (*g)[k] = (R(2) * d.r + U::Constant(w.damping)).cwiseProduct(du[k]) + w.rg[k];
+#if defined(AUV_REAL_FLOAT)
       add_mat_t_vec<NU, NX>(w.B[k], costate, &(*g)[k]);
+#else
+      (*g)[k].noalias() += w.B[k].transpose() * costate;
+#endif
       if (k == 0) {
         (*g)[k] += lambda * d.a;
       } else {
@@ -96,7 +104,11 @@ class ProjectedNewtonBoxQp {
       v += du[k].dot((d.r + U::Constant(R(0.5) * w.damping)).cwiseProduct(du[k])) +
            w.rg[k].dot(du[k]);
       X next = a_times<NX>(w.A[k], w.a_unit[k], dx);
+#if defined(AUV_REAL_FLOAT)
       add_mat_vec<NX, NU>(w.B[k], du[k], &next);
+#else
+      next.noalias() += w.B[k] * du[k];
+#endif
       dx = next;
       v += R(0.5) * dx.dot(w.qd_t[k + 1].cwiseProduct(dx)) + w.qg_t[k + 1].dot(dx);
       v += StateBox::model_value(d, w, k + 1, dx);

@@ -69,9 +69,17 @@ class MaskedRiccati {
   static void lambda_path(OcpWorkspace<D>* w) {
     X ds = X::Zero();
     for (int k = 0; k < N; ++k) {
+#if defined(AUV_REAL_FLOAT)
       if (k > 0) set_mat_vec<NU, NX>(w->K[k], ds, &w->w_lambda[k]);
+#else
+      if (k > 0) w->w_lambda[k].noalias() = w->K[k] * ds;
+#endif
       X ns = a_times<NX>(w->A[k], w->a_unit[k], ds);
+#if defined(AUV_REAL_FLOAT)
       add_mat_vec<NX, NU>(w->B[k], w->w_lambda[k], &ns);
+#else
+      ns.noalias() += w->B[k] * w->w_lambda[k];
+#endif
       ds = ns;
     }
   }
@@ -114,7 +122,11 @@ class MaskedRiccati {
     times_a<NU, NX>(btp, A, w->a_unit[k], &st->hux);
     U& h = st->h;
     h = w->rg[k];
+#if defined(AUV_REAL_FLOAT)
     add_mat_t_vec<NU, NX>(B, p, &h);
+#else
+    h.noalias() += B.transpose() * p;
+#endif
     if (k == 0) h += lambda * d.a;
 
     MUU hm = huu;
@@ -177,9 +189,14 @@ class MaskedRiccati {
     add_at_times<NX, NX>(A, unit, pa, &pn);
     X pv = w.qg[k];
     add_at_times<NX, 1>(A, unit, *p, &pv);
+#if defined(AUV_REAL_FLOAT)
     add_mat_t_vec<NX, NU>(st.hux, kf, &pv);
+#else
+    pv.noalias() += st.hux.transpose() * kf;
+#endif
     bool any_fixed = false;
     for (int i = 0; i < NU; ++i) any_fixed = any_fixed || w.fixed[k][i];
+#if defined(AUV_REAL_FLOAT)
     if (kJosephOnHeldStages && any_fixed) {
       // K'huu K + K'hux + hux'K as K'(huu K + 2 hux): the same after the symmetrisation below,
       // one product fewer, and still second-order in a rounding error of K (huu K + hux = 0 on
@@ -192,6 +209,10 @@ class MaskedRiccati {
       small_product<false, true, NU, NU, 1>(st.huu, kf, &t);
       small_product<true, true, NX, NU, 1>(K, t, &pv);
     } else {
+#else
+    (void)any_fixed;
+    {
+#endif
       small_product<true, true, NX, NU, NX>(st.hux, K, &pn);
     }
     *P = R(0.5) * (pn + pn.transpose());
@@ -203,9 +224,17 @@ class MaskedRiccati {
     X dx = X::Zero();
     for (int k = 0; k < N; ++k) {
       w->du_newton[k] = w->kff[k];
+#if defined(AUV_REAL_FLOAT)
       add_mat_vec<NU, NX>(w->K[k], dx, &w->du_newton[k]);
+#else
+      w->du_newton[k].noalias() += w->K[k] * dx;
+#endif
       X nx = a_times<NX>(w->A[k], w->a_unit[k], dx);
+#if defined(AUV_REAL_FLOAT)
       add_mat_vec<NX, NU>(w->B[k], w->du_newton[k], &nx);
+#else
+      nx.noalias() += w->B[k] * w->du_newton[k];
+#endif
       dx = nx;
     }
     for (int k = 0; k < N; ++k) {
