@@ -50,12 +50,11 @@ using auv::baremetal::semihost_print;
 // 500 x 2^-52 x 5e7 = 5.6e-6 N, required of every command.
 // Float: that bound is vacuous (3e3 N): with float tolerances and iteration caps the solver's
 // discrete decisions (line-search acceptance, active bounds, where a capped solve stops) flip
-// under rounding. The float program itself differs from the double one on identical inputs by
-// 70 N rms (auv_record_replay --replay of the double recording in the float build); the M7
-// float build must stay within a tenth of that of the host float build: rms 7 N.
-// That tenth is a choice, not a derivation (measured: 7.4 N rms), so the float rms bound is
-// printed and reported by the step report, not required: the float build's agreement with the
-// host stays open (docs/targets.md).
+// under rounding. The rms line of 7 N was a tenth of the float program's former difference from
+// the double one on identical inputs (70 N rms; auv_record_replay --replay of the double
+// recording in the float build, now 2.9 N): a choice, not a derivation, so the float rms bound
+// is printed and reported by the step report, not required: the float build's agreement with
+// the host stays open (docs/targets.md).
 #if defined(AUV_REAL_FLOAT)
 constexpr double kToleranceN = 1e30;  // no per-command bound (see above)
 constexpr double kRmsToleranceN = 7.0;
