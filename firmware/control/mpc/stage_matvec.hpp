@@ -1,8 +1,9 @@
 // Matrix-vector products of the 5 x 5 stage blocks (Riccati sweep, QP gradient, rollouts of the
 // linearised states): y += a x and y += a' x. In a float build, straight loops (small_product:
 // one pass over a, the vector in registers); on the Cortex-M7 Eigen's lazy product evaluates
-// each coefficient as a separate reduction. Double keeps Eigen's product, so its results stay
-// bit for bit what they were (the summation order differs between the two).
+// each coefficient as a separate reduction. The call sites (masked_riccati.hpp, box_qp.hpp) use
+// these in a float build only and keep their Eigen expressions in double, so the double results
+// stay bit for bit what they were (the summation order differs between the two).
 #pragma once
 
 #include <Eigen/Core>
