@@ -12,26 +12,38 @@
 
 #include <Eigen/Core>
 
+#include "firmware/control/mpc/small_products.hpp"
 #include "firmware/core/config.hpp"
 
 namespace auv {
 
 // The Jacobian of a later stage, *out = base + h fx m (base: fx or fu, m: the previous
-// stage's Jacobian), using only the columns of fx listed in Cols (all if empty).
+// stage's Jacobian), using only the columns of fx listed in Cols (all if empty); column form
+// on SIMD hosts, dot products otherwise (small_products.hpp, kColumnProducts).
 template <int... Cols, class MX, class M>
 void stage_jacobian(const MX& fx, const M& base, const M& m, real_t h, M* out) {
   constexpr int n = MX::RowsAtCompileTime;
   for (int j = 0; j < M::ColsAtCompileTime; ++j) {
-    real_t mj[n];
-    for (int l = 0; l < n; ++l) mj[l] = m(l, j);
-    for (int i = 0; i < n; ++i) {
-      real_t s = 0;
+    if constexpr (kColumnProducts) {
+      Eigen::Matrix<real_t, n, 1> s = Eigen::Matrix<real_t, n, 1>::Zero();
       if constexpr (sizeof...(Cols) == 0) {
-        for (int l = 0; l < n; ++l) s += fx(i, l) * mj[l];
+        for (int l = 0; l < n; ++l) add_scaled_column<n>(fx, l, m(l, j), &s);
       } else {
-        ((s += fx(i, Cols) * mj[Cols]), ...);
+        (add_scaled_column<n>(fx, Cols, m(Cols, j), &s), ...);
       }
-      (*out)(i, j) = base(i, j) + h * s;
+      out->col(j) = base.col(j) + h * s;
+    } else {
+      real_t mj[n];
+      for (int l = 0; l < n; ++l) mj[l] = m(l, j);
+      for (int i = 0; i < n; ++i) {
+        real_t s = 0;
+        if constexpr (sizeof...(Cols) == 0) {
+          for (int l = 0; l < n; ++l) s += fx(i, l) * mj[l];
+        } else {
+          ((s += fx(i, Cols) * mj[Cols]), ...);
+        }
+        (*out)(i, j) = base(i, j) + h * s;
+      }
     }
   }
 }

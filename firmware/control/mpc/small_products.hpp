@@ -11,17 +11,47 @@
 
 namespace auv {
 
-// *out = a b (kAdd: *out += a b), or with kTransA a' b.
+// Whether the products below run in column form: *s += x a.col(l) for one term l at a time,
+// each output entry still summed in the order l = 0, 1, ... (so the rounding is that of the
+// dot-product loop), but r entries updated by one contiguous vector operation, which Eigen
+// packs into SIMD lanes (mul, then add per lane: no reassociation, no -ffast-math). A core
+// without SIMD (the Cortex-M7) keeps the dot-product loops, whose right-hand column stays in
+// registers (measured there: the column form costs +1.6 % median on the paper replay).
+#ifdef EIGEN_VECTORIZE
+inline constexpr bool kColumnProducts = true;
+#else
+inline constexpr bool kColumnProducts = false;
+#endif
+
+// *s += x a.col(l).
+template <int r, class MA>
+inline void add_scaled_column(const MA& a, int l, real_t x, Eigen::Matrix<real_t, r, 1>* s) {
+  s->noalias() += a.col(l) * x;
+}
+
+// *out = a b (kAdd: *out += a b), or with kTransA a' b (always dot products: a row of a' is
+// strided, no contiguous column to scale).
 template <bool kTransA, bool kAdd, int r, int k, int c, class MA>
 void small_product(const MA& a, const Eigen::Matrix<real_t, k, c>& b,
                    Eigen::Matrix<real_t, r, c>* out) {
   for (int j = 0; j < c; ++j) {
-    real_t bj[k];
-    for (int l = 0; l < k; ++l) bj[l] = b(l, j);
-    for (int i = 0; i < r; ++i) {
-      real_t s = kAdd ? (*out)(i, j) : R(0);
-      for (int l = 0; l < k; ++l) s += (kTransA ? a(l, i) : a(i, l)) * bj[l];
-      (*out)(i, j) = s;
+    if constexpr (kColumnProducts && !kTransA) {
+      Eigen::Matrix<real_t, r, 1> s;
+      if constexpr (kAdd) {
+        s = out->col(j);
+      } else {
+        s.setZero();
+      }
+      for (int l = 0; l < k; ++l) add_scaled_column<r>(a, l, b(l, j), &s);
+      out->col(j) = s;
+    } else {
+      real_t bj[k];
+      for (int l = 0; l < k; ++l) bj[l] = b(l, j);
+      for (int i = 0; i < r; ++i) {
+        real_t s = kAdd ? (*out)(i, j) : R(0);
+        for (int l = 0; l < k; ++l) s += (kTransA ? a(l, i) : a(i, l)) * bj[l];
+        (*out)(i, j) = s;
+      }
     }
   }
 }

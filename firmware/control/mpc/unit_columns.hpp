@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 
+#include "firmware/control/mpc/small_products.hpp"
 #include "firmware/core/config.hpp"
 
 namespace auv {
@@ -41,12 +42,18 @@ void times_a(const Eigen::Matrix<real_t, r, n>& m, const Eigen::Matrix<real_t, n
       out->col(j) = m.col(j);
       continue;
     }
-    real_t aj[n];
-    for (int l = 0; l < n; ++l) aj[l] = a(l, j);
-    for (int i = 0; i < r; ++i) {
-      real_t s = 0;
-      for (int l = 0; l < n; ++l) s += m(i, l) * aj[l];
-      (*out)(i, j) = s;
+    if constexpr (kColumnProducts) {
+      Eigen::Matrix<real_t, r, 1> s = Eigen::Matrix<real_t, r, 1>::Zero();
+      for (int l = 0; l < n; ++l) add_scaled_column<r>(m, l, a(l, j), &s);
+      out->col(j) = s;
+    } else {
+      real_t aj[n];
+      for (int l = 0; l < n; ++l) aj[l] = a(l, j);
+      for (int i = 0; i < r; ++i) {
+        real_t s = 0;
+        for (int l = 0; l < n; ++l) s += m(i, l) * aj[l];
+        (*out)(i, j) = s;
+      }
     }
   }
 }
