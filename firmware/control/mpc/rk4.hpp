@@ -19,7 +19,7 @@ namespace auv {
 
 // The Jacobian of a later stage, *out = base + h fx m (base: fx or fu, m: the previous
 // stage's Jacobian), using only the columns of fx listed in Cols (all if empty); column form
-// on SIMD hosts, dot products otherwise (small_products.hpp, kColumnProducts).
+// on x86 hosts, dot products otherwise (small_products.hpp, kColumnProducts).
 template <int... Cols, class MX, class M>
 void stage_jacobian(const MX& fx, const M& base, const M& m, real_t h, M* out) {
   constexpr int n = MX::RowsAtCompileTime;

@@ -14,10 +14,12 @@ namespace auv {
 // Whether the products below run in column form: *s += x a.col(l) for one term l at a time,
 // each output entry still summed in the order l = 0, 1, ... (so the rounding is that of the
 // dot-product loop), but r entries updated by one contiguous vector operation, which Eigen
-// packs into SIMD lanes (mul, then add per lane: no reassociation, no -ffast-math). A core
-// without SIMD (the Cortex-M7) keeps the dot-product loops, whose right-hand column stays in
-// registers (measured there: the column form costs +1.6 % median on the paper replay).
-#ifdef EIGEN_VECTORIZE
+// packs into SSE2 lanes (mul, then add per lane: no reassociation, no -ffast-math; x86-64 has
+// no FMA contraction at its baseline ISA, so the results are those of the loops bit for bit).
+// Elsewhere the dot-product loops stay: on the Cortex-M7 (no SIMD) their right-hand column
+// stays in registers (the column form measured +1.6 % median on the paper replay there), and
+// on aarch64 GCC contracts multiply-adds, so the same bits would first have to be shown.
+#ifdef EIGEN_VECTORIZE_SSE2
 inline constexpr bool kColumnProducts = true;
 #else
 inline constexpr bool kColumnProducts = false;
