@@ -97,7 +97,7 @@ struct MpcSettings {
   // remaining error (1: the time-optimal stop at full thrust on the nominal mass; the damping
   // the curve ignores brakes too). 0 switches one off.
   real_t munk_yaw_share = R(0.7);
-  real_t munk_pitch_share = R(0.5);
+  real_t munk_pitch_share = R(0.6);
   real_t brake_share = R(1);
   // Formation coupling of the position layer, gated by the slot errors: a_ij is scaled by
   // 1 / (1 + |e_j|^2 / (coupling_radius^2 + |e_i|^2)), e_j the neighbour's own slot error (from
@@ -105,6 +105,15 @@ struct MpcSettings {
   // slot is not held back by a neighbour still far from its own; near the slots, and for the
   // vehicle that is behind, the full Qij couples the fleet. 0 switches the gate off.
   real_t coupling_radius = R(0.2);
+  // Attitude rate budget of the position layer (docs/solver.md, "Attitude budget"): pitch and
+  // yaw may leave their reference by at most share * (rate limit) * (time left), the time left
+  // being the largest body-axis error over the plan's speed on that axis; the attitude weight
+  // of Q1 is divided by (budget / attitude_floor)^2 while the budget is above the floor. Far
+  // from the slot the vehicle may pitch (yaw) to use the velocity box's diagonals; the box
+  // shrinks with the error, so the way back fits the rate limit. 0 switches an axis off.
+  real_t pitch_budget_share = R(0.3);
+  real_t yaw_budget_share = R(0.5);
+  real_t attitude_floor = R(0.05);  // rad: the budget never falls below it
 };
 
 // Scheme (b), conventional DLMPC [30]: gains of the backstepping law behind its contraction

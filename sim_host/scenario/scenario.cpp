@@ -328,6 +328,15 @@ Scenario load_scenario(const std::string& path) {
     if (t.has("coupling_radius")) {
       c.mpc.coupling_radius = static_cast<real_t>(t.in_range("coupling_radius", 0.0, 1e3));
     }
+    if (t.has("pitch_budget_share")) {
+      c.mpc.pitch_budget_share = static_cast<real_t>(t.in_range("pitch_budget_share", 0.0, 1.0));
+    }
+    if (t.has("yaw_budget_share")) {
+      c.mpc.yaw_budget_share = static_cast<real_t>(t.in_range("yaw_budget_share", 0.0, 1.0));
+    }
+    if (t.has("attitude_floor")) {
+      c.mpc.attitude_floor = static_cast<real_t>(t.in_range("attitude_floor", 1e-3, 1.5));
+    }
     t.finish();
   }
   {

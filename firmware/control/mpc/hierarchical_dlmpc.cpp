@@ -70,6 +70,53 @@ inline void munk_box(const Model& model, const Limits& l, real_t yaw_share, real
   }
 }
 
+// Attitude rate budget: pitch and yaw may leave their reference by at most share * (rate
+// limit) * (time left), the time left being the largest body-axis error over the plan's speed
+// on that axis (the time the position still needs at full plan speed), never less than the
+// floor. Far from the slot the vehicle may pitch (yaw) to use the velocity box's diagonals; the
+// budget shrinks with the error, so turning back at share of the rate limit ends when the
+// position arrives, which the 1 s horizon cannot see. The budget is held through the plan's
+// rate box (exact in the QP, unlike a state box under the augmented Lagrangian): away from the
+// reference the rate is at most the room left spread over the horizon; beyond the budget it
+// must come back at least at the rate the budget shrinks plus the excess over the horizon (rates
+// relative to the reference's own, the feed-forward). The attitude weight of Q1 is divided by
+// (budget / floor)^2, so inside the budget the error is weighed against it and near the slot the
+// full weight holds.
+template <int N, class Problem, class Data>
+void attitude_budget(const ControllerConfig& c, const MpcInput& in, real_t h, const Vec5& ff,
+                     Problem* pp, Data* pd) {
+  const Vec5 eb = kinematics_J_inv(in.eta) * pose_error(in.eta, pp->eta_ref[0]);
+  const Vec5 plan_max = (R(1) - c.mpc.velocity_margin) * c.limits.nu_max;
+  real_t t_left = 0;
+  for (int i = 0; i < 3; ++i) t_left = std::fmax(t_left, std::fabs(eb[i]) / plan_max[i]);
+  const real_t share[2] = {c.mpc.pitch_budget_share, c.mpc.yaw_budget_share};
+  const std::size_t angle[2] = {kTheta, kPsi};
+  const std::size_t rate[2] = {kQ, kR};
+  const real_t floor = c.mpc.attitude_floor;
+  const real_t span = static_cast<real_t>(N) * h;
+  for (int j = 0; j < 2; ++j) {
+    if (!(share[j] > R(0))) continue;
+    const std::size_t a = angle[j];
+    const std::size_t q = rate[j];
+    const real_t shrink = share[j] * c.limits.nu_max[q];
+    const real_t budget = std::fmax(floor, shrink * t_left);
+    const real_t dev = -wrap_angle(pp->eta_ref[0][a] - in.eta[a]);  // angle - reference
+    const real_t room = budget - std::fabs(dev);
+    // Largest rate away from the reference (negative: the least rate back toward it).
+    const real_t away = room >= R(0) ? room / span : -std::fmin(plan_max[q], shrink);
+    // The rate relative to the reference's own (the feed-forward), clipped into the plan box.
+    if (dev > R(0)) {
+      const real_t hi = clamp(ff[q] + away, pd->u_lo[q], pd->u_hi[q]);
+      if (hi < pd->u_hi[q]) pd->u_hi[q] = hi;
+    } else {
+      const real_t lo = clamp(ff[q] - away, pd->u_lo[q], pd->u_hi[q]);
+      if (lo > pd->u_lo[q]) pd->u_lo[q] = lo;
+    }
+    const real_t ratio = floor / budget;
+    pp->q1[a] *= ratio * ratio;
+  }
+}
+
 // Position layer (10)-(11): reference and feed-forward along the horizon, neighbour targets,
 // velocity box (narrowed by the Munk and braking boxes), depth and pitch box; returns the
 // reference at t.
@@ -128,6 +175,9 @@ ReferenceSample position_reference_and_boxes(const ControllerConfig& c, const Mo
       const Vec5 eb = j_inv * pose_error(in.eta, pp->eta_ref[0]);
       braking_box(model, c.limits, c.mpc.brake_share, eb, ff, &pd->u_lo, &pd->u_hi);
     }
+  }
+  if (c.mpc.pitch_budget_share > R(0) || c.mpc.yaw_budget_share > R(0)) {
+    attitude_budget<N>(c, in, h, Vec5(kinematics_J_inv(in.eta) * r0.eta_dot), pp, pd);
   }
   pd->u0_lo = pd->u_lo;
   pd->u0_hi = pd->u_hi;
