@@ -202,8 +202,9 @@ TEST_CASE("scheme (a): the gated formation coupling lets the vehicles near their
   REQUIRE(gated_ratio.size() == 4);
   REQUIRE(full_ratio.size() == 4);
   CHECK(full_ratio[3] > 2.0);
-  // AUV 3 needs 1.43x (depth on the heave box, the attitude weight keeps it level), so the
-  // median of four reaches 1.2 only with AUV 4 at most 2 x 1.2 - 1.10 = 1.30x.
+  // AUV 3 needs 1.4x (depth on the heave box: the pitch budget shrinks with its short
+  // horizontal error), so the median of four reaches 1.2 only with AUV 4 at most
+  // 2 x 1.2 - 1.10 = 1.30x.
   CHECK(gated_ratio[3] <= 1.3);
   CHECK(gated.convergence_time <= full.convergence_time);
   CHECK(gated.velocity_time_outside == 0);
@@ -257,6 +258,52 @@ TEST_CASE(
   CHECK(a.velocity_time_outside <= 0.02 * b.velocity_time_outside);
   CHECK(a.lyapunov_violations == 0);
   CHECK(a.controller_faults == 0);
+}
+
+TEST_CASE("scheme (a): the attitude rate budget brings the harder sea within 1.2x of the limit") {
+  // Seeds 1-4, 40 s (every vehicle converges within 20 s), per-vehicle convergence / in-box
+  // limit over the 16 (seed, vehicle) pairs. Without the budget the attitude weight keeps pitch
+  // and yaw on the reference all the way (median 1.25: AUV 3 descends on the heave box alone,
+  // AUV 1 and 2 cannot yaw to use the sway axis); with it they may leave it while far from the
+  // slot and come back within the rate limits (median 1.17,
+  // docs/log/2026-12-17-harder-sea-attitude.md).
+  auto median_over_seeds = [](real_t pitch, real_t yaw, double* velocity_out, double* state_out,
+                              long* lyapunov) {
+    std::vector<double> all;
+    for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+      sim::Scenario s = sim::load_scenario(scenario("harder_sea.toml"));
+      s.scheme = "hierarchical_dlmpc";
+      s.duration = 40.0;
+      s.seed = seed;
+      s.controller.mpc.pitch_budget_share = pitch;
+      s.controller.mpc.yaw_budget_share = yaw;
+      const sim::Summary sum = sim::summarize(sim::run_sil(s));
+      const std::vector<double> r = limit_ratios(s, sum, "harder_sea.toml");
+      REQUIRE(r.size() == 4);
+      all.insert(all.end(), r.begin(), r.end());
+      *velocity_out = std::max(*velocity_out, sum.velocity_time_outside);
+      *state_out = std::max(*state_out, sum.state_time_outside);
+      *lyapunov += sum.lyapunov_violations;
+    }
+    return sim::median_ratio(all);
+  };
+  REQUIRE(MpcSettings{}.pitch_budget_share > R(0));
+  REQUIRE(MpcSettings{}.yaw_budget_share > R(0));
+  double v_on = 0, s_on = 0, v_off = 0, s_off = 0;
+  long l_on = 0, l_off = 0;
+  const double on = median_over_seeds(MpcSettings{}.pitch_budget_share,
+                                      MpcSettings{}.yaw_budget_share, &v_on, &s_on, &l_on);
+  const double off = median_over_seeds(R(0), R(0), &v_off, &s_off, &l_off);
+  INFO("median convergence / in-box limit: budget "
+       << on << ", none " << off << "; velocity out (max over seeds) " << v_on << " s / " << v_off
+       << " s");
+  CHECK(off > 1.2);
+  CHECK(on <= 1.2);
+  CHECK(s_on == 0);
+  CHECK(l_on == 0);
+  // The velocity box: of the order of what the defaults without the budget leave (tenths of a
+  // second over 40 s, against (b)'s ~80 s over 300 s).
+  CHECK(v_on <= 0.5);
 }
 
 TEST_CASE("force-limited velocity box: damping root, Munk cap, undamped axes, off by default") {
