@@ -102,7 +102,10 @@ Status validate(const ControllerConfig& c) {
       !(c.mpc.lyapunov_share > R(0) && c.mpc.lyapunov_share <= R(1)) ||
       !(c.mpc.force_share >= R(0) && c.mpc.force_share <= R(1)) ||
       !(c.mpc.munk_share >= R(0) && c.mpc.munk_share <= R(1)) ||
-      !(c.mpc.coupling_radius >= R(0) && std::isfinite(c.mpc.coupling_radius))) {
+      !(c.mpc.coupling_radius >= R(0) && std::isfinite(c.mpc.coupling_radius)) ||
+      !(c.mpc.pitch_budget_share >= R(0) && c.mpc.pitch_budget_share <= R(1)) ||
+      !(c.mpc.yaw_budget_share >= R(0) && c.mpc.yaw_budget_share <= R(1)) ||
+      !(c.mpc.attitude_floor > R(0) && c.mpc.attitude_floor <= R(1.5))) {
     return Status::kInvalidArgument;
   }
   return Status::kOk;

@@ -538,13 +538,17 @@ TEST_CASE("hierarchical_dlmpc safeguards: optional, strict, and reach the config
     std::ofstream(path) << t;
     return sim::load_scenario(path);
   };
-  sim::Scenario sc =
-      load_with("model_uncertainty = 0.5\nvelocity_margin = 0.03\nlyapunov_share = 1.0\n");
+  sim::Scenario sc = load_with(
+      "model_uncertainty = 0.5\nvelocity_margin = 0.03\nlyapunov_share = 1.0\n"
+      "pitch_budget_share = 0.2\nyaw_budget_share = 0.4\nattitude_floor = 0.1\n");
   sc.scheme = "hierarchical_dlmpc";
   const ControllerConfig c = sim::controller_config(sc, 0);
   REQUIRE(c.mpc.model_uncertainty == R(0.5));
   REQUIRE(c.mpc.velocity_margin == R(0.03));
   REQUIRE(c.mpc.lyapunov_share == R(1));
+  REQUIRE(c.mpc.pitch_budget_share == R(0.2));
+  REQUIRE(c.mpc.yaw_budget_share == R(0.4));
+  REQUIRE(c.mpc.attitude_floor == R(0.1));
   const ControllerConfig d = sim::controller_config(load_with(""), 0);
   REQUIRE(d.mpc.model_uncertainty == MpcSettings{}.model_uncertainty);
   REQUIRE(d.mpc.velocity_margin == MpcSettings{}.velocity_margin);
@@ -565,9 +569,19 @@ TEST_CASE("hierarchical_dlmpc safeguards: optional, strict, and reach the config
                Catch::Contains("hierarchical_dlmpc.model_uncertainty"));
   REQUIRE_THAT(error_of("model_uncertanty = 0.1\n"),
                Catch::Contains("hierarchical_dlmpc.model_uncertanty"));
+  REQUIRE_THAT(error_of("yaw_budget_share = 1.5\n"),
+               Catch::Contains("hierarchical_dlmpc.yaw_budget_share"));
+  REQUIRE_THAT(error_of("attitude_floor = 0.0\n"),
+               Catch::Contains("hierarchical_dlmpc.attitude_floor"));
   // The firmware refuses a configuration outside the same ranges.
   ControllerConfig bad = c;
   bad.mpc.lyapunov_share = R(0);
+  REQUIRE(validate(bad) == Status::kInvalidArgument);
+  bad = c;
+  bad.mpc.pitch_budget_share = R(-0.1);
+  REQUIRE(validate(bad) == Status::kInvalidArgument);
+  bad = c;
+  bad.mpc.attitude_floor = R(0);  // the budget divides by it
   REQUIRE(validate(bad) == Status::kInvalidArgument);
 }
 
