@@ -78,8 +78,9 @@ inline void munk_box(const Model& model, const Limits& l, real_t yaw_share, real
 // position arrives, which the 1 s horizon cannot see. The budget is held through the plan's
 // rate box (exact in the QP, unlike a state box under the augmented Lagrangian): away from the
 // reference the rate is at most the room left spread over the horizon; beyond the budget it
-// must come back at least at the rate the budget shrinks plus the excess over the horizon (rates
-// relative to the reference's own, the feed-forward). The attitude weight of Q1 is divided by
+// must come back at least at the rate the budget shrinks, share * rate limit (rates relative to
+// the reference's own, the feed-forward: a yaw over its budget is sent back even while the
+// reference turns). The attitude weight of Q1 is divided by
 // (budget / floor)^2, so inside the budget the error is weighed against it and near the slot the
 // full weight holds.
 template <int N, class Problem, class Data>
