@@ -111,7 +111,7 @@ struct MpcSettings {
   // of Q1 is divided by (budget / attitude_floor)^2 while the budget is above the floor. Far
   // from the slot the vehicle may pitch (yaw) to use the velocity box's diagonals; the box
   // shrinks with the error, so the way back fits the rate limit. 0 switches an axis off.
-  real_t pitch_budget_share = R(0.3);
+  real_t pitch_budget_share = R(0);
   real_t yaw_budget_share = R(0.5);
   real_t attitude_floor = R(0.05);  // rad: the budget never falls below it
 };

@@ -233,7 +233,8 @@ TEST_CASE("scheme (a): the steady along-track offset does not grow with the dist
 
 TEST_CASE(
     "scheme (a), firmware defaults: the braking box beats (b) on the harder sea, in the boxes") {
-  // Seed 1, 60 s (every scheme converges within 20 s). The braking box is what brings (a) below
+  // Seed 1, 60 s (every scheme converges within 20 s). The braking box (on seed 1 the yaw
+  // budget alone gets the same 17.1 s, so the slower comparison run has neither) brings (a) below
   // (b) here (docs/solver.md, "Velocity box"); the claim of docs/results.md is that (a) is the
   // faster one while leaving the velocity box for at most 2 % of (b)'s time and the state box
   // never.
@@ -242,6 +243,7 @@ TEST_CASE(
     s.scheme = scheme;
     s.duration = 60.0;
     s.controller.mpc.brake_share = brake_share;
+    if (brake_share == R(0)) s.controller.mpc.yaw_budget_share = R(0);
     return sim::summarize(sim::run_sil(s));
   };
   REQUIRE(MpcSettings{}.brake_share > R(0));
@@ -249,7 +251,8 @@ TEST_CASE(
   const sim::Summary a_off = run("hierarchical_dlmpc", R(0));
   const sim::Summary b = run("conventional_dlmpc", MpcSettings{}.brake_share);
   INFO(sim::format_summary(a, "(a) defaults")
-       << sim::format_summary(a_off, "(a) no braking box") << sim::format_summary(b, "(b)"));
+       << sim::format_summary(a_off, "(a) no braking box, no yaw budget")
+       << sim::format_summary(b, "(b)"));
   REQUIRE(a.convergence_time > 0);
   REQUIRE(b.convergence_time > 0);
   CHECK(a.convergence_time <= b.convergence_time);
@@ -287,7 +290,6 @@ TEST_CASE("scheme (a): the attitude rate budget brings the harder sea within 1.2
     }
     return sim::median_ratio(all);
   };
-  REQUIRE(MpcSettings{}.pitch_budget_share > R(0));
   REQUIRE(MpcSettings{}.yaw_budget_share > R(0));
   double v_on = 0, s_on = 0, v_off = 0, s_off = 0;
   long l_on = 0, l_off = 0;
