@@ -202,9 +202,8 @@ TEST_CASE("scheme (a): the gated formation coupling lets the vehicles near their
   REQUIRE(gated_ratio.size() == 4);
   REQUIRE(full_ratio.size() == 4);
   CHECK(full_ratio[3] > 2.0);
-  // AUV 3 needs 1.4x (depth on the heave box: the pitch budget shrinks with its short
-  // horizontal error), so the median of four reaches 1.2 only with AUV 4 at most
-  // 2 x 1.2 - 1.10 = 1.30x.
+  // AUV 3 needs 1.4x (depth on the heave box, the pitch held to the reference), so the median
+  // of four reaches 1.2 only with AUV 4 at most 2 x 1.2 - 1.10 = 1.30x.
   CHECK(gated_ratio[3] <= 1.3);
   CHECK(gated.convergence_time <= full.convergence_time);
   CHECK(gated.velocity_time_outside == 0);
@@ -266,9 +265,9 @@ TEST_CASE(
 TEST_CASE("scheme (a): the attitude rate budget brings the harder sea within 1.2x of the limit") {
   // Seeds 1-4, 40 s (every vehicle converges within 20 s), per-vehicle convergence / in-box
   // limit over the 16 (seed, vehicle) pairs. Without the budget the attitude weight keeps pitch
-  // and yaw on the reference all the way (median 1.25: AUV 3 descends on the heave box alone,
-  // AUV 1 and 2 cannot yaw to use the sway axis); with it they may leave it while far from the
-  // slot and come back within the rate limits (median 1.17,
+  // and yaw on the reference all the way (median 1.25: AUV 1 and 2 cannot yaw to use the sway
+  // axis); with the yaw budget they may leave it while far from the slot and come back within
+  // the rate limit (median 1.17,
   // docs/log/2026-12-17-harder-sea-attitude.md).
   auto median_over_seeds = [](real_t pitch, real_t yaw, double* velocity_out, double* state_out,
                               long* lyapunov) {
