@@ -202,8 +202,8 @@ TEST_CASE("scheme (a): the gated formation coupling lets the vehicles near their
   REQUIRE(gated_ratio.size() == 4);
   REQUIRE(full_ratio.size() == 4);
   CHECK(full_ratio[3] > 2.0);
-  // AUV 3 needs 1.43x (depth on the heave box, the attitude weight keeps it level), so the
-  // median of four reaches 1.2 only with AUV 4 at most 2 x 1.2 - 1.10 = 1.30x.
+  // AUV 3 needs 1.4x (depth on the heave box, the pitch held to the reference), so the median
+  // of four reaches 1.2 only with AUV 4 at most 2 x 1.2 - 1.10 = 1.30x.
   CHECK(gated_ratio[3] <= 1.3);
   CHECK(gated.convergence_time <= full.convergence_time);
   CHECK(gated.velocity_time_outside == 0);
@@ -232,7 +232,8 @@ TEST_CASE("scheme (a): the steady along-track offset does not grow with the dist
 
 TEST_CASE(
     "scheme (a), firmware defaults: the braking box beats (b) on the harder sea, in the boxes") {
-  // Seed 1, 60 s (every scheme converges within 20 s). The braking box is what brings (a) below
+  // Seed 1, 60 s (every scheme converges within 20 s). The braking box (on seed 1 the yaw
+  // budget alone gets the same 17.1 s, so the slower comparison run has neither) brings (a) below
   // (b) here (docs/solver.md, "Velocity box"); the claim of docs/results.md is that (a) is the
   // faster one while leaving the velocity box for at most 2 % of (b)'s time and the state box
   // never.
@@ -241,6 +242,7 @@ TEST_CASE(
     s.scheme = scheme;
     s.duration = 60.0;
     s.controller.mpc.brake_share = brake_share;
+    if (brake_share == R(0)) s.controller.mpc.yaw_budget_share = R(0);
     return sim::summarize(sim::run_sil(s));
   };
   REQUIRE(MpcSettings{}.brake_share > R(0));
@@ -248,7 +250,8 @@ TEST_CASE(
   const sim::Summary a_off = run("hierarchical_dlmpc", R(0));
   const sim::Summary b = run("conventional_dlmpc", MpcSettings{}.brake_share);
   INFO(sim::format_summary(a, "(a) defaults")
-       << sim::format_summary(a_off, "(a) no braking box") << sim::format_summary(b, "(b)"));
+       << sim::format_summary(a_off, "(a) no braking box, no yaw budget")
+       << sim::format_summary(b, "(b)"));
   REQUIRE(a.convergence_time > 0);
   REQUIRE(b.convergence_time > 0);
   CHECK(a.convergence_time <= b.convergence_time);
@@ -257,6 +260,51 @@ TEST_CASE(
   CHECK(a.velocity_time_outside <= 0.02 * b.velocity_time_outside);
   CHECK(a.lyapunov_violations == 0);
   CHECK(a.controller_faults == 0);
+}
+
+TEST_CASE("scheme (a): the attitude rate budget brings the harder sea within 1.2x of the limit") {
+  // Seeds 1-4, 40 s (every vehicle converges within 20 s), per-vehicle convergence / in-box
+  // limit over the 16 (seed, vehicle) pairs. Without the budget the attitude weight keeps pitch
+  // and yaw on the reference all the way (median 1.25: AUV 1 and 2 cannot yaw to use the sway
+  // axis); with the yaw budget they may leave it while far from the slot and come back within
+  // the rate limit (median 1.17,
+  // docs/log/2026-12-17-harder-sea-attitude.md).
+  auto median_over_seeds = [](real_t pitch, real_t yaw, double* velocity_out, double* state_out,
+                              long* lyapunov) {
+    std::vector<double> all;
+    for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+      sim::Scenario s = sim::load_scenario(scenario("harder_sea.toml"));
+      s.scheme = "hierarchical_dlmpc";
+      s.duration = 40.0;
+      s.seed = seed;
+      s.controller.mpc.pitch_budget_share = pitch;
+      s.controller.mpc.yaw_budget_share = yaw;
+      const sim::Summary sum = sim::summarize(sim::run_sil(s));
+      const std::vector<double> r = limit_ratios(s, sum, "harder_sea.toml");
+      REQUIRE(r.size() == 4);
+      all.insert(all.end(), r.begin(), r.end());
+      *velocity_out = std::max(*velocity_out, sum.velocity_time_outside);
+      *state_out = std::max(*state_out, sum.state_time_outside);
+      *lyapunov += sum.lyapunov_violations;
+    }
+    return sim::median_ratio(all);
+  };
+  REQUIRE(MpcSettings{}.yaw_budget_share > R(0));
+  double v_on = 0, s_on = 0, v_off = 0, s_off = 0;
+  long l_on = 0, l_off = 0;
+  const double on = median_over_seeds(MpcSettings{}.pitch_budget_share,
+                                      MpcSettings{}.yaw_budget_share, &v_on, &s_on, &l_on);
+  const double off = median_over_seeds(R(0), R(0), &v_off, &s_off, &l_off);
+  INFO("median convergence / in-box limit: budget "
+       << on << ", none " << off << "; velocity out (max over seeds) " << v_on << " s / " << v_off
+       << " s");
+  CHECK(off > 1.2);
+  CHECK(on <= 1.2);
+  CHECK(s_on == 0);
+  CHECK(l_on == 0);
+  // The velocity box: of the order of what the defaults without the budget leave (tenths of a
+  // second over 40 s, against (b)'s ~80 s over 300 s).
+  CHECK(v_on <= 0.5);
 }
 
 TEST_CASE("force-limited velocity box: damping root, Munk cap, undamped axes, off by default") {
