@@ -68,9 +68,9 @@ struct MpcSettings {
   // layer what the position layer left, each at most its own cap and at least one. The
   // defaults bound the M7's capped step below its budget (docs/targets.md, Budgets) and leave
   // the velocity layer at least 16 after a capped position solve: 40 in double (the position
-  // layer keeps its own cap, 24), 32 in float (the position layer gets 16; a float
+  // layer keeps its own cap, 24), 31 in float (the position layer gets 15; a float
   // factorisation costs about as many instructions as a double one, the float budget is lower).
-  std::uint16_t step_qp_iterations = sizeof(real_t) == 8 ? 40 : 32;
+  std::uint16_t step_qp_iterations = sizeof(real_t) == 8 ? 40 : 31;
   std::uint16_t velocity_qp_reserve = 16;
   // false (default): input term |u - u_ff|^2_R, u_ff the feed-forward holding the reference;
   // true: the paper's literal |u|^2_R (steady offset, see docs/solver.md).
