@@ -105,7 +105,10 @@ struct OcpWorkspace {
   const typename D::XTraj* xbar = nullptr;  // linearisation point (states of the iterate)
   const StateMultipliers<D>* y = nullptr;   // state-box multipliers of the iterate
   real_t rho = 0;                           // augmented-Lagrangian penalty parameter
-  std::array<typename D::U, D::N> rg;       // input-cost gradient at u_k
+  // State-box offsets y + rho g at xbar of x_1..x_N (upper, lower side; -inf if unbounded), set
+  // with each linearisation (state_box_lagrangian.hpp, set_offsets).
+  std::array<typename D::X, D::N> box_t0_hi, box_t0_lo;
+  std::array<typename D::U, D::N> rg;  // input-cost gradient at u_k
   typename D::UTraj du, du_trial, du_newton, grad, w_lambda, dlo, dhi, fix_value;
   typename D::UTraj u_trial;
   typename D::XTraj x_trial, dx;

@@ -59,6 +59,7 @@ class SingleShooting {
       if (k > 0) problem.state_cost(k, x[k], &w->qg_t[k], &w->qd_t[k]);
       w->dx[k].setZero();
     }
+    StateBoxLagrangian<D>::set_offsets(d, w);
     StateBoxLagrangian<D>::set_face(d, w->dx, w);
   }
 };

@@ -14,6 +14,7 @@
 #pragma once
 
 #include <cmath>
+#include <limits>
 
 #include "firmware/control/mpc/ocp_bounds.hpp"
 #include "firmware/control/mpc/ocp_types.hpp"
@@ -136,9 +137,8 @@ class StateBoxLagrangian {
   // face changed. Semi-smooth Newton: the QP iterates until a full Newton step keeps both the
   // input face and the state face.
   static bool set_face(const OcpData<D>& d, const XTraj& dx, OcpWorkspace<D>* w) {
+    (void)d;
     const real_t rho = w->rho;
-    const XTraj& xb = *w->xbar;
-    const Multipliers& y = *w->y;
     bool changed = false;
     for (int i = 0; i < NX; ++i) {
       w->box_hi_on[0][i] = false;
@@ -147,25 +147,21 @@ class StateBoxLagrangian {
     w->qd[0] = w->qd_t[0];
     w->qg[0] = w->qg_t[0];
     for (int k = 1; k <= N; ++k) {
+      const X& th = w->box_t0_hi[k - 1];
+      const X& tl = w->box_t0_lo[k - 1];
       X qd = w->qd_t[k];
       X qg = w->qg_t[k];
       for (int i = 0; i < NX; ++i) {
-        bool hi_on = false, lo_on = false;
-        if (bounded_above(state_hi(d, k)[i])) {
-          const real_t t0 = y.hi[k - 1][i] + rho * (xb[k][i] - state_hi(d, k)[i]);
-          hi_on = t0 + rho * dx[k][i] > R(0);
-          if (hi_on) {
-            qd[i] += rho;
-            qg[i] += t0;
-          }
+        // An unbounded side has offset -inf, so it is never on.
+        const bool hi_on = th[i] + rho * dx[k][i] > R(0);
+        const bool lo_on = tl[i] - rho * dx[k][i] > R(0);
+        if (hi_on) {
+          qd[i] += rho;
+          qg[i] += th[i];
         }
-        if (bounded_below(state_lo(d, k)[i])) {
-          const real_t t0 = y.lo[k - 1][i] + rho * (state_lo(d, k)[i] - xb[k][i]);
-          lo_on = t0 - rho * dx[k][i] > R(0);
-          if (lo_on) {
-            qd[i] += rho;
-            qg[i] -= t0;
-          }
+        if (lo_on) {
+          qd[i] += rho;
+          qg[i] -= tl[i];
         }
         if (hi_on != w->box_hi_on[k][i] || lo_on != w->box_lo_on[k][i]) {
           changed = true;
@@ -178,6 +174,24 @@ class StateBoxLagrangian {
       w->qg[k] = qg;
     }
     return changed;
+  }
+
+  // The offsets y + rho g(xbar) of each term at the linearisation point (-inf on an unbounded
+  // side), which set_face reads: xbar, y and rho are fixed for all QP iterations of one
+  // linearisation, so each face test is one multiply-add.
+  static void set_offsets(const OcpData<D>& d, OcpWorkspace<D>* w) {
+    const real_t rho = w->rho;
+    const XTraj& xb = *w->xbar;
+    const Multipliers& y = *w->y;
+    constexpr real_t kInf = std::numeric_limits<real_t>::infinity();
+    for (int k = 1; k <= N; ++k) {
+      for (int i = 0; i < NX; ++i) {
+        const real_t hi = state_hi(d, k)[i];
+        const real_t lo = state_lo(d, k)[i];
+        w->box_t0_hi[k - 1][i] = bounded_above(hi) ? y.hi[k - 1][i] + rho * (xb[k][i] - hi) : -kInf;
+        w->box_t0_lo[k - 1][i] = bounded_below(lo) ? y.lo[k - 1][i] + rho * (lo - xb[k][i]) : -kInf;
+      }
+    }
   }
 
   // Derivative of the terms of stage k at xbar_k + dx_k (exact, whatever the face).
