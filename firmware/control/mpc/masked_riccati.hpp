@@ -21,6 +21,7 @@
 #include "firmware/control/mpc/small_cholesky.hpp"
 #include "firmware/control/mpc/small_products.hpp"
 #include "firmware/control/mpc/stage_matvec.hpp"
+#include "firmware/control/mpc/state_box_lagrangian.hpp"
 #include "firmware/control/mpc/unit_columns.hpp"
 
 namespace auv {
@@ -29,6 +30,7 @@ template <class D>
 class MaskedRiccati {
  public:
   AUV_OCP_DIM_NAMES(D);
+  using StateBox = StateBoxLagrangian<D>;
   // Value update on stages with held inputs: the general form in float, the collapsed one in
   // double (see value_update).
   static constexpr bool kJosephOnHeldStages = sizeof(real_t) < sizeof(double);
@@ -43,8 +45,9 @@ class MaskedRiccati {
     MXX P;                  // value-function Hessian P_{k+1}
     X p;                    // value-function gradient p_{k+1}
     if (top == N - 1) {
-      P = w->qd[N].asDiagonal();
-      p = w->qg[N];
+      X qd;
+      StateBox::face_model(*w, N, &qd, &p);
+      P = qd.asDiagonal();
     } else {
       P = w->P_fact[top];  // P_{top+1}
       p = w->p_fact[top];
@@ -185,9 +188,10 @@ class MaskedRiccati {
     const std::uint16_t unit = w.a_unit[k];
     MXX pa;
     times_a<NX, NX>(*P, A, unit, &pa);
-    MXX pn = w.qd[k].asDiagonal();
+    X qd, pv;
+    StateBox::face_model(w, k, &qd, &pv);
+    MXX pn = qd.asDiagonal();
     add_at_times<NX, NX>(A, unit, pa, &pn);
-    X pv = w.qg[k];
     add_at_times<NX, 1>(A, unit, *p, &pv);
 #if defined(AUV_REAL_FLOAT)
     add_mat_t_vec<NX, NU>(st.hux, kf, &pv);

@@ -97,11 +97,8 @@ struct OcpWorkspace {
   std::array<typename D::U, D::N> kff;       // Riccati feed-forward of the current face
   std::array<typename D::X, D::N + 1> qd_t;  // tracking-cost Hessian diagonal at x_k
   std::array<typename D::X, D::N + 1> qg_t;  // tracking-cost gradient at x_k
-  // Quadratic model of the current QP piece: tracking cost plus the state-box terms active on
-  // the current state face (state_box_lagrangian.hpp, set_face).
-  std::array<typename D::X, D::N + 1> qd;
-  std::array<typename D::X, D::N + 1> qg;
   std::array<std::array<bool, D::NX>, D::N + 1> box_hi_on{}, box_lo_on{};  // the state face
+  // (its quadratic model: state_box_lagrangian.hpp, face_model)
   const typename D::XTraj* xbar = nullptr;  // linearisation point (states of the iterate)
   const StateMultipliers<D>* y = nullptr;   // state-box multipliers of the iterate
   real_t rho = 0;                           // augmented-Lagrangian penalty parameter

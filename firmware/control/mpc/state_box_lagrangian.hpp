@@ -131,8 +131,8 @@ class StateBoxLagrangian {
   }
 
   // QP view. The QP models each term exactly: on xbar + dx it is the piecewise quadratic
-  // max(0, y + rho g)^2 / (2 rho). This sets the state face at dx and the quadratic model qd, qg
-  // of that piece (tracking cost qd_t, qg_t plus the active terms), raises w->face_top to the
+  // max(0, y + rho g)^2 / (2 rho). This sets the state face at dx (its quadratic model is
+  // face_model), raises w->face_top to the
   // highest stage whose face changed (the Riccati sweep restarts there), and says whether the
   // face changed. Semi-smooth Newton: the QP iterates until a full Newton step keeps both the
   // input face and the state face.
@@ -140,29 +140,13 @@ class StateBoxLagrangian {
     (void)d;
     const real_t rho = w->rho;
     bool changed = false;
-    for (int i = 0; i < NX; ++i) {
-      w->box_hi_on[0][i] = false;
-      w->box_lo_on[0][i] = false;
-    }
-    w->qd[0] = w->qd_t[0];
-    w->qg[0] = w->qg_t[0];
     for (int k = 1; k <= N; ++k) {
       const X& th = w->box_t0_hi[k - 1];
       const X& tl = w->box_t0_lo[k - 1];
-      X qd = w->qd_t[k];
-      X qg = w->qg_t[k];
       for (int i = 0; i < NX; ++i) {
         // An unbounded side has offset -inf, so it is never on.
         const bool hi_on = th[i] + rho * dx[k][i] > R(0);
         const bool lo_on = tl[i] - rho * dx[k][i] > R(0);
-        if (hi_on) {
-          qd[i] += rho;
-          qg[i] += th[i];
-        }
-        if (lo_on) {
-          qd[i] += rho;
-          qg[i] -= tl[i];
-        }
         if (hi_on != w->box_hi_on[k][i] || lo_on != w->box_lo_on[k][i]) {
           changed = true;
           if (k > w->face_top) w->face_top = k;
@@ -170,10 +154,27 @@ class StateBoxLagrangian {
         w->box_hi_on[k][i] = hi_on;
         w->box_lo_on[k][i] = lo_on;
       }
-      w->qd[k] = qd;
-      w->qg[k] = qg;
     }
     return changed;
+  }
+
+  // The quadratic model of stage k (1..N) on the current state face: the tracking cost qd_t,
+  // qg_t plus the terms that are on (Hessian rho, gradient the offset), for the Riccati sweep.
+  static void face_model(const OcpWorkspace<D>& w, int k, X* qd, X* qg) {
+    *qd = w.qd_t[k];
+    *qg = w.qg_t[k];
+    const X& th = w.box_t0_hi[k - 1];
+    const X& tl = w.box_t0_lo[k - 1];
+    for (int i = 0; i < NX; ++i) {
+      if (w.box_hi_on[k][i]) {
+        (*qd)[i] += w.rho;
+        (*qg)[i] += th[i];
+      }
+      if (w.box_lo_on[k][i]) {
+        (*qd)[i] += w.rho;
+        (*qg)[i] -= tl[i];
+      }
+    }
   }
 
   // The offsets y + rho g(xbar) of each term at the linearisation point (-inf on an unbounded
@@ -194,41 +195,36 @@ class StateBoxLagrangian {
     }
   }
 
-  // Derivative of the terms of stage k at xbar_k + dx_k (exact, whatever the face).
+  // Derivative of the terms of stage k at xbar_k + dx_k (exact, whatever the face), from the
+  // offsets of set_offsets: the same t = y + rho g the face test reads.
   static X model_derivative(const OcpData<D>& d, const OcpWorkspace<D>& w, int k, const X& dx) {
+    (void)d;
+    const X& th = w.box_t0_hi[k - 1];
+    const X& tl = w.box_t0_lo[k - 1];
     X g;
-    const X& xb = (*w.xbar)[k];
     for (int i = 0; i < NX; ++i) {
-      real_t gi = 0;  // a scalar per component: no zero fill of the whole vector first
-      if (bounded_above(state_hi(d, k)[i])) {
-        const real_t t = (*w.y).hi[k - 1][i] + w.rho * (xb[i] + dx[i] - state_hi(d, k)[i]);
-        if (t > R(0)) gi += t;
-      }
-      if (bounded_below(state_lo(d, k)[i])) {
-        const real_t t = (*w.y).lo[k - 1][i] + w.rho * (state_lo(d, k)[i] - xb[i] - dx[i]);
-        if (t > R(0)) gi -= t;
-      }
-      g[i] = gi;
+      const real_t rdx = w.rho * dx[i];
+      const real_t a = th[i] + rdx;
+      const real_t b = tl[i] - rdx;
+      g[i] = (a > R(0) ? a : R(0)) - (b > R(0) ? b : R(0));
     }
     return g;
   }
 
   // Value of the terms of stage k at xbar_k + dx_k (without the constant -y^2 / (2 rho)).
   static real_t model_value(const OcpData<D>& d, const OcpWorkspace<D>& w, int k, const X& dx) {
+    (void)d;
+    const X& th = w.box_t0_hi[k - 1];
+    const X& tl = w.box_t0_lo[k - 1];
     real_t v = 0;
-    const X& xb = (*w.xbar)[k];
-    const real_t inv2rho = R(1) / (R(2) * w.rho);
     for (int i = 0; i < NX; ++i) {
-      if (bounded_above(state_hi(d, k)[i])) {
-        const real_t t = (*w.y).hi[k - 1][i] + w.rho * (xb[i] + dx[i] - state_hi(d, k)[i]);
-        if (t > R(0)) v += t * t * inv2rho;
-      }
-      if (bounded_below(state_lo(d, k)[i])) {
-        const real_t t = (*w.y).lo[k - 1][i] + w.rho * (state_lo(d, k)[i] - xb[i] - dx[i]);
-        if (t > R(0)) v += t * t * inv2rho;
-      }
+      const real_t rdx = w.rho * dx[i];
+      const real_t a = th[i] + rdx;
+      const real_t b = tl[i] - rdx;
+      if (a > R(0)) v += a * a;
+      if (b > R(0)) v += b * b;
     }
-    return v;
+    return v * (R(1) / (R(2) * w.rho));
   }
 
  private:
