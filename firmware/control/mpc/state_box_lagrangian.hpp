@@ -131,11 +131,11 @@ class StateBoxLagrangian {
   }
 
   // QP view. The QP models each term exactly: on xbar + dx it is the piecewise quadratic
-  // max(0, y + rho g)^2 / (2 rho). This sets the state face at dx (its quadratic model is
-  // face_model), raises w->face_top to the
-  // highest stage whose face changed (the Riccati sweep restarts there), and says whether the
-  // face changed. Semi-smooth Newton: the QP iterates until a full Newton step keeps both the
-  // input face and the state face.
+  // max(0, y + rho g)^2 / (2 rho). This sets the state face at dx (which terms are on; their
+  // quadratic model is face_model), raises w->face_top to the highest stage whose face changed
+  // (the Riccati sweep restarts there), and says whether the face changed. Semi-smooth Newton:
+  // the QP iterates until a full Newton step keeps both the input face and the state face.
+  // Reads the offsets of set_offsets (d only for the signature the callers share).
   static bool set_face(const OcpData<D>& d, const XTraj& dx, OcpWorkspace<D>* w) {
     (void)d;
     const real_t rho = w->rho;
