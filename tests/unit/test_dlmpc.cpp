@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -150,6 +151,55 @@ TEST_CASE("sincos_near matches libm for the RK4 stage offsets") {
     const double tol = kDouble ? 1e-15 : 1e-6;
     REQUIRE(std::fabs(static_cast<double>(s) - std::sin(base + delta)) <= tol);
     REQUIRE(std::fabs(static_cast<double>(c) - std::cos(base + delta)) <= tol);
+  }
+}
+
+// Every entry of a Jacobian outside its declared pattern is exactly zero.
+template <class P>
+void require_within(const Mat5& j) {
+  for (int r = 0; r < 5; ++r) {
+    for (int c = 0; c < 5; ++c) {
+      if (!P::nz(r, c)) REQUIRE(j(r, c) == R(0));
+    }
+  }
+}
+
+TEST_CASE("RK4 with the fields' sparsity patterns equals the dense chain rule bit for bit") {
+  sim::Rng rng(53);
+  const Model m = nominal_model(vehicle_params_set_a());
+  Vec5 tau_lo, tau_hi;
+  tau_lo << R(-500), R(-300), R(-300), R(-100), R(-100);
+  tau_hi = -tau_lo;
+  const auto kin = [](const Vec5& e, const Vec5& n, Vec5* out, Mat5* fx, Mat5* fu) {
+    return kinematics_field(e, n, out, fx, fu);
+  };
+  for (int n = 0; n < 2000; ++n) {
+    const Vec5 eta = test::random_pose(rng), nu = test::random_velocity(rng);
+    const Vec5 tau = test::random_vec5(rng, tau_lo, tau_hi), tau_d = R(0.1) * tau.reverse();
+    const auto dyn = [&](const Vec5& v, const Vec5& t, Vec5* out, Mat5* fx, Mat5* fu) {
+      return dynamics_field(m, tau_d, v, t, out, fx, fu);
+    };
+    Vec5 f;
+    Mat5 fx, fu;
+    REQUIRE(kinematics_field(eta, nu, &f, &fx, &fu));
+    require_within<KinematicsSparsity::Fx>(fx);
+    require_within<KinematicsSparsity::Fu>(fu);
+    REQUIRE(dynamics_field(m, tau_d, nu, tau, &f, &fx, &fu));
+    require_within<DynamicsSparsity::Fx>(fx);
+    require_within<DynamicsSparsity::Fu>(fu);
+
+    Vec5 xs, xd;
+    Mat5 as, bs, ad, bd;
+    REQUIRE(rk4_step<5, 5, KinematicsSparsity>(kin, eta, nu, R(0.1), &xs, &as, &bs));
+    REQUIRE(rk4_step<5, 5>(kin, eta, nu, R(0.1), &xd, &ad, &bd));
+    REQUIRE(std::memcmp(xs.data(), xd.data(), sizeof(xs)) == 0);
+    REQUIRE(std::memcmp(as.data(), ad.data(), sizeof(as)) == 0);
+    REQUIRE(std::memcmp(bs.data(), bd.data(), sizeof(bs)) == 0);
+    REQUIRE(rk4_step<5, 5, DynamicsSparsity>(dyn, nu, tau, R(0.1), &xs, &as, &bs));
+    REQUIRE(rk4_step<5, 5>(dyn, nu, tau, R(0.1), &xd, &ad, &bd));
+    REQUIRE(std::memcmp(xs.data(), xd.data(), sizeof(xs)) == 0);
+    REQUIRE(std::memcmp(as.data(), ad.data(), sizeof(as)) == 0);
+    REQUIRE(std::memcmp(bs.data(), bd.data(), sizeof(bs)) == 0);
   }
 }
 

@@ -35,6 +35,11 @@ inline void sincos_near(real_t base, real_t s0, real_t c0, real_t delta, real_t*
   *c = c0 * cd - s0 * sd;
 }
 
+// The entries kinematics_field can set non-zero: d/deta has the columns theta and psi only (rows
+// x, y: both, z and psi: theta, theta: none); d/dnu is J(eta).
+using KinematicsSparsity = FieldSparsity<Sparsity<5, 0x18, 0x18, 0x08, 0x00, 0x08>,
+                                         Sparsity<5, 0x07, 0x07, 0x05, 0x08, 0x10>>;
+
 // eta' = J(eta) nu and its Jacobians (columns theta, psi of d/deta; J itself for d/dnu), with
 // the trigonometric values of theta and psi given.
 inline bool kinematics_field(real_t th, real_t ct, real_t st, real_t cp, real_t sp, const Vec5& nu,
@@ -99,9 +104,7 @@ struct PositionLayerProblem {
       sincos_near(ps0, sp0, cp0, e[kPsi] - ps0, &sp, &cp);
       return kinematics_field(e[kTheta], ct, st, cp, sp, n, out, fx, fu);
     };
-    // d/deta of J(eta) nu has non-zero columns theta and psi only.
-    return rk4_step<5, 5, decltype(f), static_cast<int>(kTheta), static_cast<int>(kPsi)>(f, x, u, h,
-                                                                                         xn, A, B);
+    return rk4_step<5, 5, KinematicsSparsity>(f, x, u, h, xn, A, B);
   }
 
   real_t state_cost(int k, const Vec5& x, Vec5* grad, Vec5* hess) const {

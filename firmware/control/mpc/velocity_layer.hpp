@@ -42,6 +42,12 @@ inline bool dynamics_field(const Model& m, const Vec5& tau_d, const Vec5& nu, co
   return true;
 }
 
+// The entries dynamics_field can set non-zero: d/dnu has those of d(C(nu) nu)/dnu plus the
+// diagonal (surge row dense; sway and yaw rows u, v, r; heave and pitch rows u, w, q); d/dtau is
+// the diagonal M^-1.
+using DynamicsSparsity = FieldSparsity<Sparsity<5, 0x1F, 0x13, 0x0D, 0x0D, 0x13>,
+                                       Sparsity<5, 0x01, 0x02, 0x04, 0x08, 0x10>>;
+
 template <int N>
 struct VelocityLayerProblem {
   using Dims = OcpDims<5, 5, N>;
@@ -56,7 +62,7 @@ struct VelocityLayerProblem {
     const auto f = [this](const Vec5& n, const Vec5& t, Vec5* out, Mat5* fx, Mat5* fu) {
       return dynamics_field(model, tau_d, n, t, out, fx, fu);
     };
-    return rk4_step<5, 5>(f, x, u, h, xn, A, B);
+    return rk4_step<5, 5, DynamicsSparsity>(f, x, u, h, xn, A, B);
   }
 
   real_t state_cost(int k, const Vec5& x, Vec5* grad, Vec5* hess) const {
