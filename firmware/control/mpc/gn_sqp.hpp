@@ -141,6 +141,9 @@ class GaussNewtonSqp {
     bool relaxed = false;
     bool last_qp_exact = false;
     bool converged = false;
+    // The last line search of this solve cut its full step: the next full step is likely cut
+    // too (the start-up transient), so it is rolled out without its Jacobians.
+    bool full_step_cut = false;
   };
 
   // Warm start clipped into the input box (u_ref where it is unusable); multipliers likewise.
@@ -188,11 +191,13 @@ class GaussNewtonSqp {
     }
     real_t cost_trial = 0, merit_trial = 0;
     const real_t alpha = line_search(problem, d, s, *sol, w, pr, &cost_trial, &merit_trial);
+    const bool trial_jacobians = alpha == R(1) && !pr->full_step_cut;
+    pr->full_step_cut = !(alpha == R(1));
     // No decrease along a descent direction: rounding floor reached.
     if (!(alpha > R(0))) return Outcome::kStop;
     sol->u = w->u_trial;
     pr->stat = -1;
-    if (alpha == R(1)) {
+    if (trial_jacobians) {
       sol->x = w->x_trial;
       w->A = w->A_trial;
       w->B = w->B_trial;
@@ -232,7 +237,8 @@ class GaussNewtonSqp {
   }
 
   // Backtracking (Armijo) on the exact-penalty merit along u + alpha du; the accepted trial in
-  // w->u_trial, w->x_trial (and, for alpha = 1, its Jacobians). Returns alpha, 0 if none.
+  // w->u_trial, w->x_trial (and, for alpha = 1 unless pr->full_step_cut, its Jacobians).
+  // Returns alpha, 0 if none.
   static real_t line_search(const Problem& problem, const OcpData<D>& d, const SolverSettings& s,
                             const OcpSolution<D>& sol, OcpWorkspace<D>* w, Progress* pr,
                             real_t* cost_trial, real_t* merit_trial) {
@@ -249,9 +255,10 @@ class GaussNewtonSqp {
     real_t alpha = 1;
     for (int ls = 0; ls <= s.max_line_search; ++ls) {
       for (int k = 0; k < N; ++k) w->u_trial[k] = sol.u[k] + alpha * w->du[k];
-      // The full step (usually accepted) is rolled out with its Jacobians; shorter trials
-      // without, and the one accepted is linearised by the caller.
-      const bool jac = ls == 0;
+      // The full step is rolled out with its Jacobians unless the last one was cut
+      // (pr->full_step_cut); shorter trials without, and the caller linearises the accepted
+      // one if it has none.
+      const bool jac = ls == 0 && !pr->full_step_cut;
       if (Shooting::rollout(problem, d, s, sol.y, w->u_trial, &w->x_trial,
                             jac ? &w->A_trial : nullptr, jac ? &w->B_trial : nullptr, cost_trial,
                             merit_trial)) {
