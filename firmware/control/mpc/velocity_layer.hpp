@@ -20,23 +20,25 @@ inline bool dynamics_field(const Model& m, const Vec5& tau_d, const Vec5& nu, co
                            Vec5* f, Mat5* fx, Mat5* fu) {
   *f = (tau + tau_d - m.coriolis(nu) - m.damping(nu)).cwiseQuotient(m.mass);
   if (fx != nullptr) {
+    // fx = -M^-1 d(C(nu) nu + D(nu) nu)/dnu, entry by entry on DynamicsSparsity (the others are
+    // -0 / m_ii = -0).
     const real_t u = nu[0], v = nu[1], w = nu[2], q = nu[3], r = nu[4];
     const real_t m11 = m.mass[0], m22 = m.mass[1], m33 = m.mass[2];
-    Mat5 jc = Mat5::Zero();  // d(C(nu) nu)/d nu
-    jc(0, 1) = -m22 * r;
-    jc(0, 2) = m33 * q;
-    jc(0, 3) = m33 * w;
-    jc(0, 4) = -m22 * v;
-    jc(1, 0) = m11 * r;
-    jc(1, 4) = m11 * u;
-    jc(2, 0) = -m11 * q;
-    jc(2, 3) = -m11 * u;
-    jc(3, 0) = (m11 - m33) * w;
-    jc(3, 2) = (m11 - m33) * u;
-    jc(4, 0) = (m22 - m11) * v;
-    jc(4, 1) = (m22 - m11) * u;
-    for (int i = 0; i < 5; ++i) jc(i, i) += m.d_lin[i] + R(2) * m.d_quad[i] * std::fabs(nu[i]);
-    for (int i = 0; i < 5; ++i) fx->row(i) = -jc.row(i) / m.mass[i];
+    const auto set = [&](int i, int j, real_t jc) { (*fx)(i, j) = -jc / m.mass[i]; };
+    fx->setConstant(-R(0));
+    for (int i = 0; i < 5; ++i) set(i, i, m.d_lin[i] + R(2) * m.d_quad[i] * std::fabs(nu[i]));
+    set(0, 1, -m22 * r);
+    set(0, 2, m33 * q);
+    set(0, 3, m33 * w);
+    set(0, 4, -m22 * v);
+    set(1, 0, m11 * r);
+    set(1, 4, m11 * u);
+    set(2, 0, -m11 * q);
+    set(2, 3, -m11 * u);
+    set(3, 0, (m11 - m33) * w);
+    set(3, 2, (m11 - m33) * u);
+    set(4, 0, (m22 - m11) * v);
+    set(4, 1, (m22 - m11) * u);
   }
   if (fu != nullptr) *fu = m.mass.cwiseInverse().asDiagonal();
   return true;
