@@ -170,13 +170,16 @@ TEST_CASE("RK4 with the fields' sparsity patterns equals the dense chain rule bi
   Vec5 tau_lo, tau_hi;
   tau_lo << R(-500), R(-300), R(-300), R(-100), R(-100);
   tau_hi = -tau_lo;
+  // (*out set first: GCC cannot see that a field returning true has written it.)
   const auto kin = [](const Vec5& e, const Vec5& n, Vec5* out, Mat5* fx, Mat5* fu) {
+    out->setZero();
     return kinematics_field(e, n, out, fx, fu);
   };
   for (int n = 0; n < 2000; ++n) {
     const Vec5 eta = test::random_pose(rng), nu = test::random_velocity(rng);
     const Vec5 tau = test::random_vec5(rng, tau_lo, tau_hi), tau_d = R(0.1) * tau.reverse();
     const auto dyn = [&](const Vec5& v, const Vec5& t, Vec5* out, Mat5* fx, Mat5* fu) {
+      out->setZero();
       return dynamics_field(m, tau_d, v, t, out, fx, fu);
     };
     Vec5 f;

@@ -199,11 +199,8 @@ bool rk4_step(const F& f, const Eigen::Matrix<real_t, NX, 1>& x,
   MXU b1, b2, b3, b4;  // dk_i/du
   const real_t h2 = R(0.5) * h;
 
-  if (!f(x, u, &k1, px, pu)) return false;
-  if constexpr (kJac) {
-    a1 = fx;
-    b1 = fu;
-  }
+  // a_1 = fx, b_1 = fu at x: evaluated in place.
+  if (!f(x, u, &k1, kJac ? &a1 : nullptr, kJac ? &b1 : nullptr)) return false;
   X xs = x + h2 * k1;
   if (!f(xs, u, &k2, px, pu)) return false;
   if constexpr (kJac) {
