@@ -9,17 +9,17 @@
 // of the entries the field can set non-zero (the others it sets to zero). The stage Jacobians
 // a_i = dk_i/dx, b_i = dk_i/du then have the patterns a_1 = fx, a_{i+1} = fx + fx a_i (likewise
 // b with fu), and only those entries are computed, each sum over the non-zero terms only. The
-// result equals the dense chain rule bit for bit: a skipped term is a finite value times an
-// exact zero, which leaves a sum started at +0 unchanged (with or without FMA contraction), and
-// an entry outside its pattern is +0 in the dense products too (A, B get exact 0 and 1 there;
-// unit_columns.hpp reads the unit columns of A off the values).
+// result equals the dense chain rule (the default pattern) bit for bit, as test_dlmpc checks on
+// the host: a skipped term is a finite value times an exact zero, which leaves a sum started at
+// +0 unchanged, and an entry outside its pattern is +0 in the dense products too (A, B get
+// exact 0 and 1 there; unit_columns.hpp reads the unit columns of A off the values). Where the
+// compiler contracts multiply-adds (Cortex-M7) the roundings follow its contraction choices.
 #pragma once
 
 #include <Eigen/Core>
 #include <cstdint>
 #include <utility>
 
-#include "firmware/control/mpc/small_products.hpp"
 #include "firmware/core/config.hpp"
 
 namespace auv {

@@ -1,8 +1,8 @@
-// Matrix products of the small fixed-size blocks of the Riccati stages and the RK4 Jacobians
-// (5 x 5 for both MPC layers). Straight loops with compile-time bounds that keep one column of
-// the right factor in registers: on the Cortex-M7 Eigen's lazy product reloads both factors
-// for every coefficient and, for `+=`, calls a coefficient function per entry (measured with
-// tests/target/step_report.py --profile: the largest single item of the capped step).
+// Matrix products of the small fixed-size blocks of the Riccati stages (5 x 5 for both MPC
+// layers). Straight loops with compile-time bounds that keep one column of the right factor in
+// registers: on the Cortex-M7 Eigen's lazy product reloads both factors for every coefficient and,
+// for `+=`, calls a coefficient function per entry (measured with tests/target/step_report.py
+// --profile: the largest single item of the capped step).
 #pragma once
 
 #include <Eigen/Core>
