@@ -20,27 +20,35 @@ inline bool dynamics_field(const Model& m, const Vec5& tau_d, const Vec5& nu, co
                            Vec5* f, Mat5* fx, Mat5* fu) {
   *f = (tau + tau_d - m.coriolis(nu) - m.damping(nu)).cwiseQuotient(m.mass);
   if (fx != nullptr) {
+    // fx = -M^-1 d(C(nu) nu + D(nu) nu)/dnu, entry by entry on DynamicsSparsity (the others are
+    // -0 / m_ii = -0).
     const real_t u = nu[0], v = nu[1], w = nu[2], q = nu[3], r = nu[4];
     const real_t m11 = m.mass[0], m22 = m.mass[1], m33 = m.mass[2];
-    Mat5 jc = Mat5::Zero();  // d(C(nu) nu)/d nu
-    jc(0, 1) = -m22 * r;
-    jc(0, 2) = m33 * q;
-    jc(0, 3) = m33 * w;
-    jc(0, 4) = -m22 * v;
-    jc(1, 0) = m11 * r;
-    jc(1, 4) = m11 * u;
-    jc(2, 0) = -m11 * q;
-    jc(2, 3) = -m11 * u;
-    jc(3, 0) = (m11 - m33) * w;
-    jc(3, 2) = (m11 - m33) * u;
-    jc(4, 0) = (m22 - m11) * v;
-    jc(4, 1) = (m22 - m11) * u;
-    for (int i = 0; i < 5; ++i) jc(i, i) += m.d_lin[i] + R(2) * m.d_quad[i] * std::fabs(nu[i]);
-    for (int i = 0; i < 5; ++i) fx->row(i) = -jc.row(i) / m.mass[i];
+    const auto set = [&](int i, int j, real_t jc) { (*fx)(i, j) = -jc / m.mass[i]; };
+    fx->setConstant(-R(0));
+    for (int i = 0; i < 5; ++i) set(i, i, m.d_lin[i] + R(2) * m.d_quad[i] * std::fabs(nu[i]));
+    set(0, 1, -m22 * r);
+    set(0, 2, m33 * q);
+    set(0, 3, m33 * w);
+    set(0, 4, -m22 * v);
+    set(1, 0, m11 * r);
+    set(1, 4, m11 * u);
+    set(2, 0, -m11 * q);
+    set(2, 3, -m11 * u);
+    set(3, 0, (m11 - m33) * w);
+    set(3, 2, (m11 - m33) * u);
+    set(4, 0, (m22 - m11) * v);
+    set(4, 1, (m22 - m11) * u);
   }
   if (fu != nullptr) *fu = m.mass.cwiseInverse().asDiagonal();
   return true;
 }
+
+// The entries dynamics_field can set non-zero: d/dnu has those of d(C(nu) nu)/dnu plus the
+// diagonal (surge row dense; sway and yaw rows u, v, r; heave and pitch rows u, w, q); d/dtau is
+// the diagonal M^-1.
+using DynamicsSparsity = FieldSparsity<Sparsity<5, 0x1F, 0x13, 0x0D, 0x0D, 0x13>,
+                                       Sparsity<5, 0x01, 0x02, 0x04, 0x08, 0x10>>;
 
 template <int N>
 struct VelocityLayerProblem {
@@ -56,7 +64,7 @@ struct VelocityLayerProblem {
     const auto f = [this](const Vec5& n, const Vec5& t, Vec5* out, Mat5* fx, Mat5* fu) {
       return dynamics_field(model, tau_d, n, t, out, fx, fu);
     };
-    return rk4_step<5, 5>(f, x, u, h, xn, A, B);
+    return rk4_step<5, 5, DynamicsSparsity>(f, x, u, h, xn, A, B);
   }
 
   real_t state_cost(int k, const Vec5& x, Vec5* grad, Vec5* hess) const {
