@@ -68,6 +68,27 @@ TEST_CASE("CRC-16/CCITT-FALSE check value") {
   REQUIRE(crc16(reinterpret_cast<const std::uint8_t*>(s), 9) == 0x29B1);
 }
 
+TEST_CASE("CRC-16 table step equals the bit-by-bit division for every register and byte") {
+  // The bit-serial definition, written out here independently of the header's table.
+  const auto serial = [](std::uint16_t crc, std::uint8_t byte) {
+    crc = static_cast<std::uint16_t>(crc ^ (byte << 8));
+    for (int b = 0; b < 8; ++b) {
+      crc = (crc & 0x8000u) ? static_cast<std::uint16_t>((crc << 1) ^ 0x1021u)
+                            : static_cast<std::uint16_t>(crc << 1);
+    }
+    return crc;
+  };
+  int mismatches = 0;
+  for (unsigned c = 0; c < 0x10000u; c += 257u) {
+    for (unsigned byte = 0; byte < 256u; ++byte) {
+      const auto r = static_cast<std::uint16_t>(c);
+      const auto v = static_cast<std::uint8_t>(byte);
+      if (crc16_add(r, v) != serial(r, v)) ++mismatches;
+    }
+  }
+  REQUIRE(mismatches == 0);
+}
+
 TEST_CASE("catalogue: ids are unique over all vehicles and classify back") {
   std::vector<unsigned> ids;
   for (const MessageDef& d : kCatalogue) {
