@@ -9,10 +9,13 @@ namespace auv {
 
 inline constexpr real_t kPi = R(3.14159265358979323846264338327950288L);
 
-// Wraps an angle to [-pi, pi). Bounded: one fmod, no loop.
+// Wraps an angle to [-pi, pi). Bounded: at most one fmod, no loop. fmod is exact and returns
+// its argument unchanged when |a + pi| < 2 pi (nearly every error and reference angle), so that
+// case skips the libm call with the same result bit for bit.
 inline real_t wrap_angle(real_t a) {
   const real_t two_pi = R(2) * kPi;
-  real_t w = std::fmod(a + kPi, two_pi);
+  const real_t s = a + kPi;
+  real_t w = s > -two_pi && s < two_pi ? s : std::fmod(s, two_pi);
   if (w < R(0)) w += two_pi;
   return w - kPi;
 }

@@ -192,15 +192,21 @@ class GaussNewtonSqp {
     real_t cost_trial = 0, merit_trial = 0;
     const real_t alpha = line_search(problem, d, s, *sol, w, pr, &cost_trial, &merit_trial);
     const bool trial_jacobians = alpha == R(1) && !pr->full_step_cut;
+    const bool jacobians_overwritten = !pr->full_step_cut;
     pr->full_step_cut = !(alpha == R(1));
-    // No decrease along a descent direction: rounding floor reached.
-    if (!(alpha > R(0))) return Outcome::kStop;
+    // No decrease along a descent direction: rounding floor reached. The full-step trial wrote
+    // its Jacobians over the iterate's; finish() needs the iterate's again (its gradient).
+    if (!(alpha > R(0))) {
+      if (jacobians_overwritten) {
+        real_t cost = 0, merit = 0;
+        Shooting::rollout(problem, d, s, sol->y, sol->u, &sol->x, &w->A, &w->B, &cost, &merit);
+      }
+      return Outcome::kStop;
+    }
     sol->u = w->u_trial;
     pr->stat = -1;
     if (trial_jacobians) {
       sol->x = w->x_trial;
-      w->A = w->A_trial;
-      w->B = w->B_trial;
     } else if (!Shooting::rollout(problem, d, s, sol->y, sol->u, &sol->x, &w->A, &w->B, &cost_trial,
                                   &merit_trial)) {
       return Outcome::kStop;
@@ -237,7 +243,8 @@ class GaussNewtonSqp {
   }
 
   // Backtracking (Armijo) on the exact-penalty merit along u + alpha du; the accepted trial in
-  // w->u_trial, w->x_trial (and, for alpha = 1 unless pr->full_step_cut, its Jacobians).
+  // w->u_trial, w->x_trial (and, for alpha = 1 unless pr->full_step_cut, its Jacobians in
+  // w->A, w->B, which then no longer hold the iterate's).
   // Returns alpha, 0 if none.
   static real_t line_search(const Problem& problem, const OcpData<D>& d, const SolverSettings& s,
                             const OcpSolution<D>& sol, OcpWorkspace<D>* w, Progress* pr,
@@ -259,9 +266,10 @@ class GaussNewtonSqp {
       // (pr->full_step_cut); shorter trials without, and the caller linearises the accepted
       // one if it has none.
       const bool jac = ls == 0 && !pr->full_step_cut;
-      if (Shooting::rollout(problem, d, s, sol.y, w->u_trial, &w->x_trial,
-                            jac ? &w->A_trial : nullptr, jac ? &w->B_trial : nullptr, cost_trial,
-                            merit_trial)) {
+      // The gradient of the iterate is in dir already, so the full step's Jacobians go straight
+      // into w->A, w->B (no second set in the workspace, no copy when it is accepted).
+      if (Shooting::rollout(problem, d, s, sol.y, w->u_trial, &w->x_trial, jac ? &w->A : nullptr,
+                            jac ? &w->B : nullptr, cost_trial, merit_trial)) {
         const real_t viol = std::fmax(R(0), d.a.dot(w->u_trial[0]) - b_eff);
         const real_t phi = *merit_trial + weight * viol;
         if (phi <= phi0 + R(1e-4) * alpha * std::fmin(dir, R(0))) return alpha;

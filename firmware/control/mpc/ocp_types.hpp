@@ -109,8 +109,6 @@ struct OcpWorkspace {
   typename D::UTraj du, du_trial, du_newton, grad, w_lambda, dlo, dhi, fix_value;
   typename D::UTraj u_trial;
   typename D::XTraj x_trial, dx;
-  std::array<typename D::MXX, D::N> A_trial;  // Jacobians of the full-step trial
-  std::array<typename D::MXU, D::N> B_trial;
   std::array<std::array<bool, D::NU>, D::N> fixed{};  // the input face: inputs held
   // Riccati factors kept between the factorisations of one QP (masked_riccati.hpp): a stage
   // whose face and all later stages' faces are unchanged keeps its K, kff and value function.
