@@ -43,6 +43,16 @@ struct Sparsity {
   }
 };
 
+// x + a y entry by entry: the stage points of the RK4 step (the same operations, in the same
+// order, as the Eigen expression, which the M7 build calls out of line in the rollout loop).
+template <int n>
+Eigen::Matrix<real_t, n, 1> plus_scaled(const Eigen::Matrix<real_t, n, 1>& x, real_t a,
+                                        const Eigen::Matrix<real_t, n, 1>& y) {
+  Eigen::Matrix<real_t, n, 1> r;
+  for (int i = 0; i < n; ++i) r[i] = x[i] + a * y[i];
+  return r;
+}
+
 namespace rk4_detail {
 
 template <int C, std::size_t... I>
@@ -201,19 +211,19 @@ bool rk4_step(const F& f, const Eigen::Matrix<real_t, NX, 1>& x,
 
   // a_1 = fx, b_1 = fu at x: evaluated in place.
   if (!f(x, u, &k1, kJac ? &a1 : nullptr, kJac ? &b1 : nullptr)) return false;
-  X xs = x + h2 * k1;
+  X xs = plus_scaled(x, h2, k1);
   if (!f(xs, u, &k2, px, pu)) return false;
   if constexpr (kJac) {
     auv::stage_jacobian<PFx, PFx, PFx>(fx, fx, a1, h2, &a2);
     auv::stage_jacobian<PFx, PFu, PFu>(fx, fu, b1, h2, &b2);
   }
-  xs = x + h2 * k2;
+  xs = plus_scaled(x, h2, k2);
   if (!f(xs, u, &k3, px, pu)) return false;
   if constexpr (kJac) {
     auv::stage_jacobian<PFx, PFx, PA2>(fx, fx, a2, h2, &a3);
     auv::stage_jacobian<PFx, PFu, PB2>(fx, fu, b2, h2, &b3);
   }
-  xs = x + h * k3;
+  xs = plus_scaled(x, h, k3);
   if (!f(xs, u, &k4, px, pu)) return false;
   const real_t h6 = h / R(6);
   if constexpr (kJac) {
@@ -222,7 +232,9 @@ bool rk4_step(const F& f, const Eigen::Matrix<real_t, NX, 1>& x,
     combine<true, PA2, PA3, PA4>(a1, a2, a3, a4, h6, A);
     combine<false, PB2, PB3, PB4>(b1, b2, b3, b4, h6, B);
   }
-  *xn = x + h6 * (k1 + R(2) * k2 + R(2) * k3 + k4);
+  for (int i = 0; i < NX; ++i) {
+    (*xn)[i] = x[i] + h6 * (k1[i] + R(2) * k2[i] + R(2) * k3[i] + k4[i]);
+  }
   return true;
 }
 
