@@ -79,21 +79,12 @@ set(AUV_RAM_ENFORCE "--enforce-ram" CACHE STRING
 # codec checks ranges and carries integers without doubles), enforced by default.
 set(AUV_FLOAT_CLEAN_ENFORCE "--enforce-float-clean" CACHE STRING
   "--enforce-float-clean: fail a float build with double arithmetic in a step (empty: report only)")
-# Instruction budgets (docs/targets.md): the worst step is met by both builds on the paper
-# replay and at the caps, enforced by default; the float build's median budget is not met yet
-# (reported; AUV_STEP_ENFORCE=--enforce-steps enforces it too).
-set(AUV_STEP_ENFORCE "" CACHE STRING "Set to --enforce-steps to fail the float replay test on the median budget as well")
-if(AUV_REAL_FLOAT)
-  if(AUV_STEP_ENFORCE)
-    set(AUV_REPLAY_STEP_ENFORCE ${AUV_STEP_ENFORCE})
-  else()
-    set(AUV_REPLAY_STEP_ENFORCE --enforce-worst-step)
-  endif()
-  set(AUV_CAPS_STEP_ENFORCE --enforce-steps)
-else()
-  set(AUV_REPLAY_STEP_ENFORCE --enforce-steps)
-  set(AUV_CAPS_STEP_ENFORCE --enforce-steps)
-endif()
+# Instruction budgets (docs/targets.md): worst step on the paper replay and at the caps, and
+# the float build's median step, met by both builds, enforced by default.
+set(AUV_STEP_ENFORCE "--enforce-steps" CACHE STRING
+  "--enforce-steps: fail the target tests above the instruction budgets (empty: report only)")
+set(AUV_REPLAY_STEP_ENFORCE ${AUV_STEP_ENFORCE})
+set(AUV_CAPS_STEP_ENFORCE ${AUV_STEP_ENFORCE})
 
 find_program(AUV_QEMU_ARM qemu-system-arm)
 find_program(AUV_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
