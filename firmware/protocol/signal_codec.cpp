@@ -14,9 +14,18 @@ constexpr int kMaxFieldBytes = 9;
 bool put_bits(std::uint8_t* buf, std::size_t size, std::size_t start_bit, std::uint8_t bits,
               std::uint64_t raw) {
   if (bits == 0 || bits > 64 || start_bit + bits > size * 8) return false;
+  std::uint64_t v = raw;
+  if (start_bit % 8 == 0 && bits % 8 == 0) {
+    // Whole bytes (every float64 signal of the catalogue): the loop below would write the same
+    // bytes with a full mask each, little-endian.
+    for (std::size_t i = start_bit / 8; i < (start_bit + bits) / 8; ++i) {
+      buf[i] = static_cast<std::uint8_t>(v & 0xFFu);
+      v >>= 8;
+    }
+    return true;
+  }
   std::size_t pos = start_bit;
   unsigned left = bits;
-  std::uint64_t v = raw;
   for (int i = 0; i < kMaxFieldBytes && left > 0; ++i) {
     const unsigned off = static_cast<unsigned>(pos % 8);
     const unsigned n = left < 8 - off ? left : 8 - off;
