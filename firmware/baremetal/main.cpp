@@ -52,7 +52,7 @@ using auv::baremetal::semihost_print;
 // discrete decisions (line-search acceptance, active bounds, where a capped solve stops) flip
 // under rounding. The rms line of 7 N was a tenth of the float program's former difference from
 // the double one on identical inputs (70 N rms; auv_record_replay --replay of the double
-// recording in the float build, now 2.9 N): a choice, not a derivation, so the float rms bound
+// recording in the float build, now 11.1 N): a choice, not a derivation, so the float rms bound
 // is printed and reported by the step report, not required: the float build's agreement with
 // the host stays open (docs/targets.md).
 #if defined(AUV_REAL_FLOAT)
