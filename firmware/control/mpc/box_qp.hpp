@@ -38,7 +38,7 @@ class ProjectedNewtonBoxQp {
     for (int guard = 0; guard <= s.max_qp_iterations; ++guard) {
       gradient(d, *w, lambda, w->du, &w->grad, &w->dx);
       // The state-box piece at the current point (the Newton step below minimises it).
-      const bool state_face_changed = StateBox::set_face(d, w->dx, w);
+      const bool state_face_changed = StateBox::set_face(w->dx, w);
       bool same = true;
       bool on_bounds = true;
       select_active_set(fixed_prev, w, &same, &on_bounds);
@@ -75,8 +75,8 @@ class ProjectedNewtonBoxQp {
       (*dx)[k + 1].noalias() += w.B[k] * du[k];
 #endif
     }
-    X costate = w.qd_t[N].cwiseProduct((*dx)[N]) + w.qg_t[N] +
-                StateBox::model_derivative(d, w, N, (*dx)[N]);
+    X costate =
+        w.qd_t[N].cwiseProduct((*dx)[N]) + w.qg_t[N] + StateBox::model_derivative(w, N, (*dx)[N]);
     for (int k = N - 1; k >= 0; --k) {
       (*g)[k] = (R(2) * d.r + U::Constant(w.damping)).cwiseProduct(du[k]) + w.rg[k];
 #if defined(AUV_REAL_FLOAT)
@@ -88,7 +88,7 @@ class ProjectedNewtonBoxQp {
         (*g)[k] += lambda * d.a;
       } else {
         X prev = w.qd_t[k].cwiseProduct((*dx)[k]) + w.qg_t[k] +
-                 StateBox::model_derivative(d, w, k, (*dx)[k]);
+                 StateBox::model_derivative(w, k, (*dx)[k]);
         add_at_times<NX, 1>(w.A[k], w.a_unit[k], costate, &prev);
         costate = prev;
       }
@@ -111,7 +111,7 @@ class ProjectedNewtonBoxQp {
 #endif
       dx = next;
       v += R(0.5) * dx.dot(w.qd_t[k + 1].cwiseProduct(dx)) + w.qg_t[k + 1].dot(dx);
-      v += StateBox::model_value(d, w, k + 1, dx);
+      v += StateBox::model_value(w, k + 1, dx);
     }
     return v;
   }

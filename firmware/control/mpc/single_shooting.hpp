@@ -60,7 +60,7 @@ class SingleShooting {
       w->dx[k].setZero();
     }
     StateBoxLagrangian<D>::set_offsets(d, w);
-    StateBoxLagrangian<D>::set_face(d, w->dx, w);
+    StateBoxLagrangian<D>::set_face(w->dx, w);
   }
 };
 

@@ -135,9 +135,8 @@ class StateBoxLagrangian {
   // quadratic model is face_model), raises w->face_top to the highest stage whose face changed
   // (the Riccati sweep restarts there), and says whether the face changed. Semi-smooth Newton:
   // the QP iterates until a full Newton step keeps both the input face and the state face.
-  // Reads the offsets of set_offsets (d only for the signature the callers share).
-  static bool set_face(const OcpData<D>& d, const XTraj& dx, OcpWorkspace<D>* w) {
-    (void)d;
+  // Reads the offsets of set_offsets.
+  static bool set_face(const XTraj& dx, OcpWorkspace<D>* w) {
     const real_t rho = w->rho;
     bool changed = false;
     for (int k = 1; k <= N; ++k) {
@@ -197,8 +196,7 @@ class StateBoxLagrangian {
 
   // Derivative of the terms of stage k at xbar_k + dx_k (exact, whatever the face), from the
   // offsets of set_offsets: the same t = y + rho g the face test reads.
-  static X model_derivative(const OcpData<D>& d, const OcpWorkspace<D>& w, int k, const X& dx) {
-    (void)d;
+  static X model_derivative(const OcpWorkspace<D>& w, int k, const X& dx) {
     const X& th = w.box_t0_hi[k - 1];
     const X& tl = w.box_t0_lo[k - 1];
     X g;
@@ -212,8 +210,7 @@ class StateBoxLagrangian {
   }
 
   // Value of the terms of stage k at xbar_k + dx_k (without the constant -y^2 / (2 rho)).
-  static real_t model_value(const OcpData<D>& d, const OcpWorkspace<D>& w, int k, const X& dx) {
-    (void)d;
+  static real_t model_value(const OcpWorkspace<D>& w, int k, const X& dx) {
     const X& th = w.box_t0_hi[k - 1];
     const X& tl = w.box_t0_lo[k - 1];
     real_t v = 0;
